@@ -1,0 +1,75 @@
+"""The ``ask-to-act`` command line: one registry of subcommand modules, each owning its parsing.
+
+Every subcommand module exposes ``register(subparsers)``; it adds its parser and sets
+``func`` to a callable taking the parsed namespace and returning an exit code. Command-line
+parsing lives only in these ``cmd_*`` modules; the library packages never read ``sys.argv``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import sys
+
+from asktoact.errors import AskToActError
+
+# One explicit registry of subcommand modules, in the order they appear in --help.
+COMMAND_MODULES: tuple[str, ...] = (
+    "asktoact.cmd_labels",  # labels parse
+    "asktoact.cmd_data",  # data build | fetch-scout | frames
+    "asktoact.cmd_train",  # train, predict
+    "asktoact.cmd_eval",  # eval (offline Ask-to-Act evaluation)
+    "asktoact.cmd_sim",  # sim run | reenact, eval-exec
+    "asktoact.cmd_demo",  # demo, run
+    "asktoact.cmd_bench",  # bench <target>
+)
+
+
+def _quiet_environment() -> None:
+    """Keep every run offline and free of usage-data collection."""
+    os.environ.setdefault("HF_HUB_OFFLINE", "1")
+    os.environ.setdefault("TRANSFORMERS_OFFLINE", "1")
+    os.environ.setdefault("RERUN_ANALYTICS", "false")
+    os.environ.setdefault("TOKENIZERS_PARALLELISM", "false")
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Build the top-level parser from the registered subcommand modules."""
+    parser = argparse.ArgumentParser(
+        prog="ask-to-act",
+        description="Ask-to-Act: act now or ask one clarification question, then act.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMAND_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as exc:  # a subcommand not yet built must not break the rest
+            if exc.name != name:
+                raise
+            continue
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the console script; returns the process exit status."""
+    _quiet_environment()
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except AskToActError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

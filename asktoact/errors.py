@@ -1,0 +1,16 @@
+"""Errors that the command line reports as a clear message instead of a traceback."""
+
+
+class AskToActError(Exception):
+    """A user-facing error: bad input, a missing file, a corrupt artefact.
+
+    The CLI prints ``error: <message>`` and exits with status 2.
+    """
+
+
+class CorpusError(AskToActError):
+    """The SCOUT corpus is missing or unreadable at the given root."""
+
+
+class ArtifactError(AskToActError):
+    """A model folder, split file or recording is missing, incomplete or corrupt."""

@@ -1,0 +1,1 @@
+"""grounding: command text (and command-time frame) -> distribution over action labels."""

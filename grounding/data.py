@@ -1,0 +1,135 @@
+"""The one schema of SCOUT++-style rows and split files, written and read here only.
+
+A dataset is a folder with ``train.jsonl``, ``validation.jsonl``, ``test.jsonl`` and
+``stats.json``; or the word ``embedded``, the seeded generator in
+:mod:`asktoact.grounding.embedded` that needs no corpus. Every other module gets rows through
+:func:`load_split` / :func:`load_splits`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+from asktoact.errors import ArtifactError
+
+SPLITS = ("train", "validation", "test")
+EMBEDDED = "embedded"
+
+ROW_FIELDS = (
+    "id",  # unique row id: "<trial>:<DM->RN utterance id>" (corpus) or "emb-<n>" (embedded)
+    "instruction",  # commander text with <pause>-style markup removed
+    "instruction_raw",  # commander text as transcribed
+    "label",  # canonical label (grounding.labels.canonicalize)
+    "label_raw",  # DM->RN text as written by the wizard
+    "file_name",  # "<trial>/frameNNN.jpg": latest iSCOUT image at or before the command
+    "trial",  # e.g. "p2.05_main1"
+    "commander",  # e.g. "p2.05"
+    "experiment",  # 1..4
+    "relation",  # e.g. "translation-r-direct"
+    "wizard_asked",  # bool: the human wizard asked a clarification (req-clar) in the chain
+    "wizard_question",  # the wizard's DM->CMD question, or ""
+    "first_command",  # commander text before the wizard's request, or ""
+    "commander_answer",  # commander text after the wizard's request, or ""
+)
+REQUIRED_FIELDS = ("id", "instruction", "label", "file_name")
+
+
+def validate_row(row: object) -> str | None:
+    """The reason a row is malformed, or None when it is usable."""
+    if not isinstance(row, dict):
+        return "row is not an object"
+    for key in REQUIRED_FIELDS:
+        value = row.get(key)
+        if not isinstance(value, str) or not value.strip():
+            return f"missing or empty field {key!r}"
+    return None
+
+
+def write_jsonl(path: str | Path, rows: Iterable[dict]) -> int:
+    """Write rows atomically (temp file, then rename), so a crash never leaves a half file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    n = 0
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            for row in rows:
+                fh.write(json.dumps(row, ensure_ascii=False) + "\n")
+                n += 1
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return n
+
+
+def write_json(path: str | Path, obj: object) -> None:
+    """Write one JSON document atomically."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            json.dump(obj, fh, indent=2, ensure_ascii=False)
+            fh.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def read_jsonl(path: str | Path) -> list[dict]:
+    """Read a split file; a malformed line raises ArtifactError naming file and line."""
+    path = Path(path)
+    if not path.is_file():
+        raise ArtifactError(f"split file not found: {path}")
+    rows = []
+    with path.open(encoding="utf-8") as fh:
+        for lineno, line in enumerate(fh, 1):
+            if not line.strip():
+                continue
+            try:
+                row = json.loads(line)
+            except json.JSONDecodeError as exc:
+                raise ArtifactError(f"{path}:{lineno}: not valid JSON ({exc.msg})") from None
+            reason = validate_row(row)
+            if reason:
+                raise ArtifactError(f"{path}:{lineno}: {reason}")
+            rows.append(row)
+    return rows
+
+
+def write_splits(out_dir: str | Path, splits: dict[str, Sequence[dict]], stats: dict) -> None:
+    """Write ``train/validation/test.jsonl`` and ``stats.json`` (written last: its presence
+    marks a complete dataset folder)."""
+    out = Path(out_dir)
+    (out / "stats.json").unlink(missing_ok=True)
+    for name in SPLITS:
+        write_jsonl(out / f"{name}.jsonl", splits.get(name, ()))
+    write_json(out / "stats.json", stats)
+
+
+def load_split(data: str | Path, split: str, *, seed: int = 42) -> list[dict]:
+    """Rows of one split of ``data`` (a dataset folder, or ``"embedded"``)."""
+    if split not in SPLITS:
+        raise ArtifactError(f"unknown split {split!r}; choose one of {', '.join(SPLITS)}")
+    return load_splits(data, seed=seed)[split]
+
+
+def load_splits(data: str | Path | None, *, seed: int = 42) -> dict[str, list[dict]]:
+    """All splits of ``data``; ``None`` or ``"embedded"`` gives the embedded default."""
+    if data is None or str(data) == EMBEDDED:
+        from asktoact.grounding.embedded import build_embedded
+
+        return build_embedded(seed=seed)
+    folder = Path(data)
+    if not (folder / "stats.json").is_file():
+        raise ArtifactError(
+            f"{folder} is not a complete dataset folder (no stats.json); "
+            "build one with `ask-to-act data build --scout-root PATH --out DIR`"
+        )
+    return {name: read_jsonl(folder / f"{name}.jsonl") for name in SPLITS}

@@ -1,0 +1,387 @@
+"""The SCOUT action-label grammar: raw robot-navigator text <-> structured actions <-> canonical label.
+
+A SCOUT DM->RN instruction ("turn right 90,", "Turn right 90 degrees.", "send image",
+"move into Conf room", "move to the wall ahead, turn to face south, image") parses into a
+sequence of :class:`Action` records, which render back to one canonical label string, so surface
+variants collapse to one label. Every layer reads labels through this module: the classifier's
+label space, the clarification attributes (slots) that the oracle answers, question typing, and
+the executor in ``sim/``.
+
+Parsing never raises: what the grammar cannot read becomes an ``unparsed`` action with the text.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import asdict, dataclass, field
+
+from asktoact.grounding.numbers import NUMBER_WORD_PATTERN, find_number, format_number, parse_number
+
+ACTION_KINDS = ("turn", "face", "move", "goto", "photo", "stop", "cancel", "unparsed")
+SLOTS = ("direction", "angle", "distance", "traversal", "image", "confirmation", "target")
+"""Clarification slots, in the paper's order of confusion types."""
+
+COMPASS = {
+    "n": "north", "s": "south", "e": "east", "w": "west",
+    "ne": "northeast", "nw": "northwest", "se": "southeast", "sw": "southwest",
+    "north": "north", "south": "south", "east": "east", "west": "west",
+    "northeast": "northeast", "northwest": "northwest",
+    "southeast": "southeast", "southwest": "southwest",
+}  # fmt: skip
+COMPASS_YAW_DEG = {
+    "east": 0.0, "northeast": 45.0, "north": 90.0, "northwest": 135.0,
+    "west": 180.0, "southwest": -135.0, "south": -90.0, "southeast": -45.0,
+}  # fmt: skip
+"""World yaw of each heading: north = +y, east = +x, yaw counter-clockwise from +x."""
+
+FEET_PER_UNIT = {"feet": 1.0, "inches": 1.0 / 12.0, "meters": 1.0 / 0.3048}
+METERS_PER_FOOT = 0.3048
+MAX_LABEL_CHARS = 2000
+"""Longer input is cut before parsing; SCOUT's longest label is under 200 characters."""
+
+
+
+@dataclass(frozen=True)
+class Action:
+    """One primitive robot action; fields that do not apply to ``kind`` stay None."""
+
+    kind: str
+    direction: str | None = None  # turn: left|right|None (None = unspecified); move: forward|back|left|right
+    degrees: float | None = None  # turn: magnitude in degrees
+    heading: str | None = None  # face: compass heading (north ... northwest)
+    landmark: str | None = None  # face: a named landmark instead of a heading
+    meters: float | None = None  # move: distance in meters
+    value: float | None = None  # move: the number as said
+    unit: str | None = None  # move: feet|inches|meters as said (a bare number means feet)
+    mode: str | None = None  # goto: into|through|to
+    target: str | None = None  # goto: place or relative landmark; photo: what to photograph
+    text: str | None = None  # unparsed: the raw text
+
+    def to_dict(self) -> dict:
+        """The action as a JSON-ready dict without the fields that do not apply."""
+        return {k: v for k, v in asdict(self).items() if v is not None}
+
+    def canonical(self) -> str:
+        """Render this action as its canonical label text."""
+        return _render(self)
+
+
+@dataclass(frozen=True)
+class ParsedLabel:
+    """A parsed label: the raw text, its canonical form, actions and clarification attributes."""
+
+    raw: str
+    canonical: str
+    actions: tuple[Action, ...]
+    attributes: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def structured(self) -> bool:
+        """True when no action is ``unparsed``."""
+        return bool(self.actions) and all(a.kind != "unparsed" for a in self.actions)
+
+    def to_dict(self) -> dict:
+        """The JSON object printed by ``ask-to-act labels parse``."""
+        return {
+            "raw": self.raw,
+            "canonical": self.canonical,
+            "actions": [a.to_dict() for a in self.actions],
+            "attributes": dict(self.attributes),
+        }
+
+
+# ---------------------------------------------------------------- normalisation
+
+
+def normalize_text(text: object) -> str:
+    """Lower-case, strip markup and punctuation noise, collapse whitespace. Never raises."""
+    if not isinstance(text, str):
+        text = "" if text is None else str(text)
+    t = text[:MAX_LABEL_CHARS].lower()
+    t = re.sub(r"<[^>]*>", " ", t)  # <pause>, <beep> markup
+    t = t.replace("\u2019", "'").replace('"', " ")
+    t = re.sub(r"\.\s*\.\s*\.", " ", t)  # ". . ." ellipses
+    t = re.sub(r"(?<!\d)\.(?!\d)", " ", t)  # full stops, but keep decimals like .25
+    t = re.sub(r"[!?;:()\[\]]", " ", t)
+    return re.sub(r"\s+", " ", t).strip()
+
+
+def normalize_place(name: str) -> str:
+    """Canonical spelling of a place or landmark ("the Conf room" -> "conference room")."""
+    t = normalize_text(name)
+    t = re.sub(r"^(?:the|a|an)\s+", "", t)
+    t = re.sub(r"\s*-\s*", " - ", t)
+    t = re.sub(r"\bconf\b(?:\s+room)?", "conference room", t)
+    return t
+
+
+# ---------------------------------------------------------------- parsing one clause
+
+_NUM = NUMBER_WORD_PATTERN
+_DIR_LR = r"(left|right)"
+_UNIT = r"(feet|foot|ft|'|inches|inch|in|meters|meter|metres|metre|m)\b"
+_RE_TURN = re.compile(
+    rf"^(?:turn|rotate|spin)(?:\s+(?:around|round))?(?:\s+to\s+(?:the|your)\s+)?\s*"
+    rf"(?:{_DIR_LR}\s*)?(?:(?P<num>{_NUM})\s*(?:degrees?|deg|°)?)?\s*(?:to\s+(?:the|your)\s+)?"
+    rf"(?:{_DIR_LR})?$"
+)
+_RE_FACE = re.compile(r"^(?:turn\s+(?:to\s+)?)?(?:to\s+)?face\s+(?:the\s+)?(?P<what>.+)$")
+_RE_MOVE = re.compile(
+    rf"^(?:move|go|drive)?\s*(?P<dir>forward|forwards|ahead|straight|back|backward|backwards|left|right)?"
+    rf"\s*(?P<num>{_NUM})\s*(?P<unit>{_UNIT})?\s*(?P<dir2>forward|forwards|back|backward|backwards)?$"
+)
+_RE_BACKUP = re.compile(rf"^back\s*up\s*(?P<num>{_NUM})?\s*(?P<unit>{_UNIT})?$")
+_RE_GOTO = re.compile(
+    r"^(?:move|go|going|drive|head|return|proceed|continue)\s+(?:forward\s+|back\s+|straight\s+)?"
+    r"(?P<mode>into|in\s+to|through|thru|to|towards|toward|until|as close as you can to|as far as)?"
+    r"\s*(?P<target>.*)$"
+)
+_PHOTO = re.compile(
+    r"^(?:(?:send|take|snap)\s+(?:an?\s+)?)?(?:image|photo|picture|pic|photograph)s?(?:\s+of\s+(?P<of>.+))?$"
+)
+
+
+def _turn(clause: str) -> Action | None:
+    if clause in ("turn around", "turn round", "about face"):
+        return Action("turn", degrees=180.0)
+    m = _RE_TURN.match(clause)
+    if not m:
+        return None
+    direction = m.group(1) or m.group(3)
+    num = parse_number(m.group("num")) if m.group("num") else None
+    if num is None and "around" in clause:
+        num = 180.0
+    if num is None and direction is None:
+        return None
+    if num is None:  # "turn left": SCOUT's wizard reads a bare turn as 90 degrees
+        num = 90.0
+    return Action("turn", direction=direction, degrees=float(num))
+
+
+def _face(clause: str) -> Action | None:
+    m = _RE_FACE.match(clause)
+    if not m:
+        return None
+    what = m.group("what").strip()
+    if what in ("other way", "opposite way", "other direction", "opposite direction"):
+        return Action("turn", degrees=180.0)
+    squashed = what.replace(" ", "").replace("-", "")
+    if squashed in COMPASS:
+        return Action("face", heading=COMPASS[squashed])
+    return Action("face", landmark=normalize_place(what))
+
+
+def _unit(unit: str | None) -> str:
+    if unit in (None, ""):
+        return "feet"  # a bare distance in SCOUT means feet
+    unit = unit.strip()
+    if unit in ("feet", "foot", "ft", "'"):
+        return "feet"
+    if unit in ("inches", "inch", "in"):
+        return "inches"
+    return "meters"
+
+
+def _move(clause: str) -> Action | None:
+    m = _RE_BACKUP.match(clause)
+    if m:
+        value = parse_number(m.group("num")) if m.group("num") else None
+        if value is None:
+            return None
+        return _move_action("back", value, _unit(m.group("unit")))
+    m = _RE_MOVE.match(clause)
+    if not m or not (clause.startswith(("move", "go", "drive")) or m.group("dir")):
+        return None
+    value = parse_number(m.group("num"))
+    if value is None:
+        return None
+    d = m.group("dir") or m.group("dir2") or "forward"
+    d = {"forwards": "forward", "ahead": "forward", "straight": "forward"}.get(d, d)
+    d = {"backward": "back", "backwards": "back"}.get(d, d)
+    return _move_action(d, value, _unit(m.group("unit")))
+
+
+def _move_action(direction: str, value: float, unit: str) -> Action:
+    meters = value * FEET_PER_UNIT[unit] * METERS_PER_FOOT
+    return Action("move", direction=direction, meters=round(meters, 4), value=value, unit=unit)
+
+
+def _goto(clause: str) -> Action | None:
+    m = _RE_GOTO.match(clause)
+    if not m:
+        return None
+    mode = (m.group("mode") or "").replace("in to", "into").replace("thru", "through")
+    target = m.group("target").strip()
+    if not target:
+        return None
+    if mode in ("towards", "toward", "until", "as close as you can to", "as far as", ""):
+        mode = "to"
+    if clause.startswith("return") and target in ("start", "starting point", "start point", "starting position"):
+        target = "start"
+    return Action("goto", mode=mode, target=normalize_place(target))
+
+
+def parse_clause(clause: str) -> Action:
+    """Parse one normalised clause into an Action (``unparsed`` when nothing matches)."""
+    c = re.sub(r"^(?:then|and|and then|please|robot|ok(?:ay)?)\s+", "", clause.strip())
+    c = re.sub(r"\s+(?:please|now)$", "", c)
+    if not c:
+        return Action("unparsed", text=clause)
+    if c in ("stop", "halt", "stop moving", "freeze"):
+        return Action("stop")
+    if c in ("cancel", "cancel command", "cancel that", "never mind", "nevermind"):
+        return Action("cancel")
+    photo = _PHOTO.match(c)
+    if photo:
+        return Action("photo", target=normalize_place(photo.group("of")) if photo.group("of") else None)
+    for parser in (_face, _turn, _move, _goto):
+        action = parser(c)
+        if action is not None:
+            return action
+    return Action("unparsed", text=c)
+
+
+# ---------------------------------------------------------------- whole labels
+
+_SPLIT = re.compile(r"\s*,\s*|\s+(?:and\s+)?then\s+|\s+and\s+(?=(?:turn|move|send|take|image|photo|go|face|back)\b)")
+_CONNECTIVES = {"then", "and", "and then", "next"}
+_PHOTO_SUFFIX = re.compile(r"^(?P<head>.+?)\s+(?P<photo>(?:send|take)\s+(?:an?\s+)?(?:image|photo|picture))$")
+
+
+def _clauses(text: str) -> list[str]:
+    parts = [p for p in _SPLIT.split(text) if p and p.strip() and p.strip() not in _CONNECTIVES]
+    out: list[str] = []
+    for p in parts:
+        m = _PHOTO_SUFFIX.match(p)  # "turn to face north send image"
+        out.extend([m.group("head"), m.group("photo")] if m else [p])
+    return out
+
+
+def parse_label(text: object) -> ParsedLabel:
+    """Parse a raw label into actions, canonical label and attributes. Never raises."""
+    raw = text if isinstance(text, str) else ("" if text is None else str(text))
+    norm = normalize_text(raw)
+    clauses = _clauses(norm)
+    actions = tuple(parse_clause(c) for c in clauses) or (Action("unparsed", text=""),)
+    canonical = ", ".join(_render(a) for a in actions)
+    return ParsedLabel(raw=raw, canonical=canonical, actions=actions, attributes=_attributes(actions))
+
+
+def canonicalize(text: object) -> str:
+    """The canonical label of a raw label string."""
+    return parse_label(text).canonical
+
+
+def extract_attributes(label: object) -> dict[str, str]:
+    """Clarification attributes (slot -> value) of a label, by deterministic rules."""
+    return parse_label(label).attributes
+
+
+def actions_of(label: object) -> tuple[Action, ...]:
+    """The structured actions of a label."""
+    return parse_label(label).actions
+
+
+# ---------------------------------------------------------------- rendering and attributes
+
+
+def _unit_word(value: float, unit: str) -> str:
+    if value == 1:
+        return {"feet": "foot", "inches": "inch", "meters": "meter"}[unit]
+    return unit
+
+
+def _render(a: Action) -> str:
+    if a.kind == "turn":
+        deg = format_number(a.degrees or 0)
+        return f"turn {a.direction} {deg} degrees" if a.direction else f"turn {deg} degrees"
+    if a.kind == "face":
+        return f"turn to face {a.heading or a.landmark}"
+    if a.kind == "move":
+        return f"move {a.direction} {format_number(a.value or 0)} {_unit_word(a.value or 0, a.unit or 'feet')}"
+    if a.kind == "goto":
+        return f"move {a.mode} {a.target}"
+    if a.kind == "photo":
+        return "send image"
+    if a.kind in ("stop", "cancel"):
+        return "stop" if a.kind == "stop" else "cancel command"
+    return a.text or ""
+
+
+def _attributes(actions: tuple[Action, ...]) -> dict[str, str]:
+    attrs: dict[str, str] = {}
+
+    def put(slot: str, value: str | None) -> None:
+        if value and slot not in attrs:
+            attrs[slot] = value
+
+    for a in actions:
+        if a.kind == "turn":
+            put("direction", a.direction)
+            put("angle", f"{format_number(a.degrees or 0)} degrees")
+        elif a.kind == "face":
+            put("direction", a.heading)
+            put("target", a.landmark)
+        elif a.kind == "move":
+            put("direction", a.direction)
+            put("distance", f"{format_number(a.value or 0)} {_unit_word(a.value or 0, a.unit or 'feet')}")
+        elif a.kind == "goto":
+            put("traversal", a.mode)
+            put("target", a.target)
+        elif a.kind == "photo":
+            put("image", "yes")
+        elif a.kind == "unparsed" and a.text in ("yes", "yeah", "yep", "correct", "affirmative", "no", "nope", "negative"):
+            put("confirmation", "yes" if a.text in ("yes", "yeah", "yep", "correct", "affirmative") else "no")
+    if "image" not in attrs and any(a.kind in ("turn", "face", "move", "goto") for a in actions):
+        attrs["image"] = "no"
+    return attrs
+
+
+# ---------------------------------------------------------------- free-text answers
+
+_ANSWER_DIRECTIONS = ("left", "right", "forward", "back")
+
+
+def parse_answer(slot: str, text: object) -> str | None:
+    """Turn a person's free-text answer into the slot value the grammar would extract.
+
+    "left" -> direction=left, "about two feet" -> distance="2 feet", "ninety" ->
+    angle="90 degrees", "the kitchen" -> target="kitchen", "yes please" -> image="yes".
+    Returns None when the answer carries no value for ``slot``.
+    """
+    t = normalize_text(text)
+    if not t or slot not in SLOTS:
+        return None
+    t = re.sub(r"^(?:um+|uh+|about|around|roughly|maybe|like|just|go|turn|move)\s+", "", t)
+    t = re.sub(r"^(?:about|around|roughly)\s+", "", t)
+    if slot == "direction":
+        squashed = t.replace(" ", "")
+        for word in re.split(r"\s+", t) + [squashed]:
+            word = {"backward": "back", "backwards": "back", "ahead": "forward", "forwards": "forward"}.get(word, word)
+            if word in _ANSWER_DIRECTIONS:
+                return word
+            if word in COMPASS and len(word) > 2 or word in ("ne", "nw", "se", "sw"):
+                return COMPASS[word]
+        return None
+    if slot in ("angle", "distance"):
+        found = find_number(t)
+        if found is None:
+            return None
+        value = found[0]
+        if slot == "angle":
+            return f"{format_number(value)} degrees"
+        unit = _unit(m.group(1)) if (m := re.search(_UNIT, t[found[2] :])) else "feet"
+        return f"{format_number(value)} {_unit_word(value, unit)}"
+    if slot == "traversal":
+        for mode in ("through", "into", "to"):
+            if re.search(rf"\b{mode}\b", t):
+                return mode
+        return None
+    if slot in ("image", "confirmation"):
+        if re.search(r"\b(?:yes|yeah|yep|sure|please|correct|affirmative|do it)\b", t):
+            return "yes"
+        if re.search(r"\b(?:no|nope|don't|do not|negative)\b", t):
+            return "no"
+        return None
+    target = re.sub(r"^(?:to|into|through|the)\s+", "", t)
+    return normalize_place(target) or None

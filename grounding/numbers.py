@@ -1,0 +1,101 @@
+"""Numbers as people say them to a robot: digits, decimals and number words.
+
+SCOUT commanders say "ninety", "one eighty", "forty five", "a foot and a half", "two point
+five"; the label grammar, the embedded generator and free-text clarification answers all read
+numbers through :func:`parse_number`.
+"""
+
+from __future__ import annotations
+
+import re
+
+UNITS_WORDS = {
+    "zero": 0, "oh": 0, "a": 1, "an": 1, "one": 1, "two": 2, "three": 3, "four": 4, "five": 5,
+    "six": 6, "seven": 7, "eight": 8, "nine": 9, "ten": 10, "eleven": 11, "twelve": 12,
+    "thirteen": 13, "fourteen": 14, "fifteen": 15, "sixteen": 16, "seventeen": 17,
+    "eighteen": 18, "nineteen": 19,
+}  # fmt: skip
+TENS_WORDS = {
+    "twenty": 20, "thirty": 30, "forty": 40, "fourty": 40, "fifty": 50, "sixty": 60,
+    "seventy": 70, "eighty": 80, "ninety": 90,
+}  # fmt: skip
+FRACTION_WORDS = {"half": 0.5, "quarter": 0.25}
+
+_DIGITS = re.compile(r"^\d*\.?\d+$")
+NUMBER_WORD_PATTERN = (
+    r"(?:\d*\.\d+|\d+(?:\.\d+)?|(?:(?:"
+    + "|".join(sorted(set(UNITS_WORDS) - {"a", "an", "oh"} | set(TENS_WORDS) | {"hundred"}, key=len, reverse=True))
+    + r")(?:[\s-]+(?:"
+    + "|".join(sorted(set(UNITS_WORDS) - {"a", "an"} | set(TENS_WORDS) | {"hundred", "and", "point", "half"}, key=len, reverse=True))
+    + r"))*))"
+)  # fmt: skip
+"""A regex fragment matching one spoken or written number ("90", "1.5", "one eighty")."""
+
+
+def _words_value(words: list[str]) -> float | None:
+    """Value of a run of number words; None when the words are not a number."""
+    if not words:
+        return None
+    if "point" in words:  # "two point five"
+        i = words.index("point")
+        whole = _words_value(words[:i]) if i else 0.0
+        digits = [UNITS_WORDS.get(w) for w in words[i + 1 :]]
+        if whole is None or not digits or any(d is None or d > 9 for d in digits):
+            return None
+        return whole + float("0." + "".join(str(d) for d in digits))
+    if words[-1] == "half" and len(words) >= 2 and words[-2] in ("and", "a"):
+        base = _words_value([w for w in words[:-2] if w != "and"]) if len(words) > 2 else 0.0
+        return None if base is None else base + 0.5
+    words = [w for w in words if w != "and"]
+    # "one eighty" / "one twenty" (SCOUT's way of saying 180, 120): a unit then a tens word.
+    if len(words) == 2 and words[0] in UNITS_WORDS and words[1] in TENS_WORDS:
+        return UNITS_WORDS[words[0]] * 100 + TENS_WORDS[words[1]]
+    total, current = 0.0, 0.0
+    for w in words:
+        if w in UNITS_WORDS:
+            current += UNITS_WORDS[w]
+        elif w in TENS_WORDS:
+            current += TENS_WORDS[w]
+        elif w == "hundred":
+            current = (current or 1) * 100
+        elif w in FRACTION_WORDS:
+            current = (current or 1) * FRACTION_WORDS[w]
+        else:
+            return None
+    return total + current
+
+
+def parse_number(text: str) -> float | None:
+    """Parse one number from ``text`` ("90", ".25", "ninety", "one eighty", "two and a half").
+
+    Returns None when ``text`` is not a number. Never raises.
+    """
+    if not isinstance(text, str):
+        return None
+    t = text.strip().lower().replace(",", "")
+    if not t:
+        return None
+    if _DIGITS.match(t):
+        try:
+            return float(t)
+        except ValueError:
+            return None
+    return _words_value([w for w in re.split(r"[\s-]+", t) if w])
+
+
+def find_number(text: str) -> tuple[float, int, int] | None:
+    """The first number in ``text`` as (value, start, end), or None."""
+    if not isinstance(text, str):
+        return None
+    for m in re.finditer(r"\b" + NUMBER_WORD_PATTERN + r"\b", text.lower()):
+        value = parse_number(m.group(0))
+        if value is not None:
+            return value, m.start(), m.end()
+    return None
+
+
+def format_number(value: float) -> str:
+    """Shortest faithful rendering: 90.0 -> "90", 0.25 -> "0.25", 1.50 -> "1.5"."""
+    if value == int(value):
+        return str(int(value))
+    return f"{value:.3f}".rstrip("0").rstrip(".")

@@ -1,0 +1,1 @@
+"""policy: a distribution over action labels -> act now, or ask one question and then act."""

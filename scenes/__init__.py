@@ -1,0 +1,1 @@
+"""scenes: world specs (TOML) and the robot description that sim/ turns into MJCF."""

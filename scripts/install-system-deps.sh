@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Debian packages a fresh machine needs: EGL + Mesa (MuJoCo offscreen rendering with
+# MUJOCO_GL=egl), Mesa's Vulkan drivers (headless Rerun viewer) and Chromium (web-viewer test).
+set -euo pipefail
+PKGS=(libegl1 libgl1 libgles2 libopengl0 libegl-mesa0 libgl1-mesa-dri mesa-vulkan-drivers libvulkan1 chromium)
+missing=()
+for p in "${PKGS[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ "${#missing[@]}" -gt 0 ]; then
+  SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
