@@ -1,0 +1,34 @@
+"""``ask-to-act bench <target>``: benchmark commands that print what they measured.
+
+Speed and memory are measured here, never by timed tests. Each target is a module exposing
+``add_arguments(parser)`` and ``run(args) -> int``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+
+# One explicit registry: bench target -> module.
+BENCHES: dict[str, str] = {
+    "grounding": "asktoact.bench_grounding",  # classifier training time, latency, throughput, memory
+    "sim": "asktoact.bench_sim",  # steps/s, real-time factor, render fps
+    "exec": "asktoact.bench_exec",  # re-enactment and execution-level evaluation wall time
+    "logging": "asktoact.bench_logging",  # Rerun logging overhead and bytes per episode
+}
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``bench`` with one sub-parser per available target."""
+    parser = sub.add_parser("bench", help="run a benchmark and print what it measured")
+    targets = parser.add_subparsers(dest="target", metavar="TARGET", required=True)
+    for name, module_name in BENCHES.items():
+        try:
+            module = importlib.import_module(module_name)
+        except ModuleNotFoundError as exc:
+            if exc.name != module_name:
+                raise
+            continue
+        p = targets.add_parser(name, help=(module.__doc__ or "").strip().splitlines()[0])
+        module.add_arguments(p)
+        p.set_defaults(func=module.run)
