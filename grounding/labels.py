@@ -385,3 +385,15 @@ def parse_answer(slot: str, text: object) -> str | None:
         return None
     target = re.sub(r"^(?:to|into|through|the)\s+", "", t)
     return normalize_place(target) or None
+
+
+# ---------------------------------------------------------------- clarification strings
+
+CLARIFICATION_PREFIX = "Clarification:"
+
+
+def append_clarification(instruction: str, slot: str, value: str) -> str:
+    """The instruction with a structured clarification appended, as the paper writes it:
+    ``"turn a bit left Clarification: angle = 45 degrees"``. Used by clarification
+    augmentation at training time and by append-and-rerun at decision time, so the two match."""
+    return f"{instruction.rstrip()} {CLARIFICATION_PREFIX} {slot} = {value}"
