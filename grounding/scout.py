@@ -1,0 +1,357 @@
+"""SCOUT corpus -> SCOUT++-style rows (command, canonical label, command-time frame) and splits.
+
+Each DM->RN instruction whose dialogue-structure relation is ``translation-r-*`` becomes one row,
+paired with its antecedent commander utterance(s). In the tab-delimited dialogue-structure files
+the ``rel`` column holds the antecedent id and ``ant`` the relation name (the header names are
+swapped in the corpus). An antecedent ``21*`` stands for utterance 21 and the chain it continues
+(``continue``, ``clar-repair``, ``clar-repeat`` links, and through a wizard's ``req-clar`` back
+to the clarified command), so "move forward" / "How far?" / "ten feet" yields one instruction.
+DM->RN ``continue`` rows that extend a translation ("turn 180, " + "photo") join its label.
+
+The command-time frame is the latest iSCOUT ``IMAGE`` row at or before the command; rows with
+none are dropped, like the paper's file-name filter. Malformed rows are skipped and counted.
+"""
+
+from __future__ import annotations
+
+import csv
+import random
+import re
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+
+from asktoact.errors import CorpusError
+from asktoact.grounding.labels import parse_label
+
+DIALOGUE_DIR = Path("data/dialogue-structure/tab-delimited")
+ISCOUT_DIR = Path("data/iSCOUT/tab-delimited")
+GROUP_KEYS = ("file_name", "trial", "commander")
+SPLIT_FRACTIONS = (0.8, 0.1, 0.1)
+CHAIN_RELATIONS = ("continue", "clar-repair", "clar-repeat")
+"""Relations of a commander utterance that continue the command it points at."""
+REQUEST_RELATIONS = ("req-clar", "req-repeat")
+"""Wizard (DM->CMD) turns that ask about the command they point at."""
+MAX_CHAIN = 50
+
+
+@dataclass(frozen=True)
+class Utterance:
+    """One row of a dialogue-structure file."""
+
+    uid: str
+    stream: str
+    text: str
+    tu: str
+    rel: str
+    relation: str
+    order: int
+
+
+def clean_text(text: str) -> str:
+    """Commander text without ``<pause>``-style markup, quotes and stray whitespace."""
+    t = re.sub(r"<[^>]*>", " ", text or "")
+    return re.sub(r"\s+", " ", t.replace('"', " ")).strip()
+
+
+def _strip_quotes(text: str) -> str:
+    text = text.strip()
+    if len(text) >= 2 and text[0] == '"' and text[-1] == '"':
+        text = text[1:-1]
+    return text.replace("\t", " ").strip()
+
+
+def read_dialogue(path: Path, counts: Counter) -> list[Utterance]:
+    """Utterances of one dialogue-structure file; malformed rows counted in ``counts``."""
+    utterances = []
+    with path.open(encoding="utf-8", errors="replace", newline="") as fh:
+        reader = csv.reader(fh, delimiter="\t", quotechar='"')
+        header = next(reader, None)
+        if not header or header[0].strip().lower() != "id":
+            counts["malformed_files"] += 1
+            return []
+        for order, row in enumerate(reader):
+            if not row or not "".join(row).strip():
+                continue
+            if len(row) < 7 or not row[0].strip() or not row[2].strip():
+                counts["malformed_rows"] += 1
+                continue
+            uid, _time, stream, text, tu, rel, relation = (c.strip() for c in row[:7])
+            utterances.append(Utterance(uid, stream, _strip_quotes(text), tu, rel, relation, order))
+    return utterances
+
+
+def read_frames(path: Path) -> dict[str, str]:
+    """Map each iSCOUT utterance id to the latest ``frameNNN`` at or before it (file order)."""
+    frames: dict[str, str] = {}
+    latest = None
+    with path.open(encoding="utf-8", errors="replace", newline="") as fh:
+        reader = csv.reader(fh, delimiter="\t", quotechar='"')
+        next(reader, None)
+        for row in reader:
+            if len(row) < 4:
+                continue
+            uid, stream, text = row[0].strip(), row[2].strip(), _strip_quotes(row[3])
+            if stream == "IMAGE" and re.fullmatch(r"frame\d+", text):
+                latest = text
+            elif latest is not None and uid:
+                frames.setdefault(uid, latest)
+    return frames
+
+
+def _base_id(uid: str) -> str:
+    return re.sub(r"[A-Za-z]+$", "", uid)
+
+
+def _antecedents(rel: str) -> list[tuple[str, bool]]:
+    """``"21*"`` -> [("21", True)]; several ids may be separated by commas or spaces."""
+    out = []
+    for part in re.split(r"[,;\s]+", rel or ""):
+        if part and part.lower() != "none":
+            out.append((part.rstrip("*"), part.endswith("*")))
+    return out
+
+
+def _chain(start: Utterance, by_id: dict[str, Utterance], follow: bool) -> list[Utterance]:
+    """The utterance and, when ``follow``, every earlier utterance its chain continues."""
+    chain, seen, todo = [], set(), [start]
+    while todo and len(chain) < MAX_CHAIN:
+        u = todo.pop()
+        if u.uid in seen:
+            continue
+        seen.add(u.uid)
+        chain.append(u)
+        if not follow:
+            break
+        if u.relation in CHAIN_RELATIONS or (
+            u.stream == "DM->CMD" and u.relation in REQUEST_RELATIONS
+        ):
+            todo.extend(by_id[a] for a, _ in _antecedents(u.rel) if a in by_id)
+    return sorted(chain, key=lambda u: u.order)
+
+
+def _label_parts(head: Utterance, followers: dict[str, Utterance]) -> list[str]:
+    """The translation's text plus the DM->RN ``continue`` rows that extend it."""
+    parts, current = [head.text], head.uid
+    while current in followers and len(parts) < MAX_CHAIN:
+        nxt = followers[current]
+        parts.append(nxt.text)
+        current = nxt.uid
+    return parts
+
+
+def _wizard_fields(chain: list[Utterance]) -> dict:
+    """What the human wizard did before a translation: asked (a DM->CMD ``req-clar``), the
+    question, and the commander text before and after it. ``chain`` is the translation's
+    transaction unit up to the translation, in order."""
+    asks = [u for u in chain if u.stream == "DM->CMD" and u.relation == "req-clar"]
+    if not asks:
+        return {"wizard_asked": False, "wizard_question": "", "first_command": "",
+                "commander_answer": ""}  # fmt: skip
+    ask = asks[0]
+    before = [clean_text(u.text) for u in chain if u.stream == "CMD" and u.order < ask.order]
+    after = [clean_text(u.text) for u in chain if u.stream == "CMD" and u.order > ask.order]
+    return {
+        "wizard_asked": True,
+        "wizard_question": clean_text(ask.text),
+        "first_command": " ".join(t for t in before if t),
+        "commander_answer": " ".join(t for t in after if t),
+    }
+
+
+def _commander_of(trial: str) -> tuple[str, int | None]:
+    commander = trial.split("_")[0]
+    m = re.match(r"p(\d)", commander)
+    return commander, int(m.group(1)) if m else None
+
+
+def trial_rows(trial: str, utterances: list[Utterance], frames: dict[str, str], counts: Counter):
+    """SCOUT++-style rows of one trial (see the module docstring)."""
+    by_id = {u.uid: u for u in utterances}
+    followers = {
+        u.rel.rstrip("*"): u
+        for u in utterances
+        if u.stream == "DM->RN" and u.relation == "continue"
+    }
+    by_tu: dict[str, list[Utterance]] = {}
+    for u in utterances:
+        by_tu.setdefault(u.tu, []).append(u)
+    commander, experiment = _commander_of(trial)
+    rows = []
+    for head in utterances:
+        if head.stream != "DM->RN" or not head.relation.startswith("translation-r"):
+            continue
+        counts["translation_pairs"] += 1
+        ants = [(by_id[a], star) for a, star in _antecedents(head.rel) if a in by_id]
+        if not ants:
+            counts["no_antecedent"] += 1
+            continue
+        chain: dict[str, Utterance] = {}
+        for ant, star in ants:
+            chain.update((u.uid, u) for u in _chain(ant, by_id, follow=star))
+        ordered = sorted(chain.values(), key=lambda u: u.order)
+        commands = [u for u in ordered if u.stream == "CMD"]
+        instruction_raw = " ".join(u.text for u in commands).strip()
+        command_id = _base_id(max((a for a, _ in ants), key=lambda u: u.order).uid)
+        frame = frames.get(command_id)
+        if not instruction_raw or not clean_text(instruction_raw):
+            counts["no_instruction"] += 1
+            continue
+        if frame is None:
+            counts["no_image"] += 1
+            continue
+        label_raw = " ".join(p.strip() for p in _label_parts(head, followers)).strip()
+        row = {
+            "id": f"{trial}:{head.uid}",
+            "instruction": clean_text(instruction_raw),
+            "instruction_raw": instruction_raw,
+            "label": parse_label(label_raw).canonical,
+            "label_raw": label_raw,
+            "file_name": f"{trial}/{frame}.jpg",
+            "trial": trial,
+            "commander": commander,
+            "experiment": experiment,
+            "relation": head.relation,
+        }
+        unit = [u for u in by_tu.get(head.tu, ()) if u.order < head.order]
+        row.update(_wizard_fields(unit if head.tu.lower() != "none" else ordered))
+        rows.append(row)
+    return rows
+
+
+def _corpus_files(scout_root: str | Path | None) -> list[tuple[str, Path, Path]]:
+    """(trial, dialogue file, iSCOUT file) for every trial; CorpusError when the root is bad."""
+    if scout_root is None or not str(scout_root).strip():
+        raise CorpusError("no SCOUT corpus given: pass --scout-root PATH or set SCOUT_ROOT")
+    root = Path(scout_root).expanduser()
+    ddir = root / DIALOGUE_DIR
+    if not ddir.is_dir():
+        raise CorpusError(
+            f"{root} does not look like the SCOUT corpus: {DIALOGUE_DIR} is missing "
+            "(get it with `ask-to-act data fetch-scout --dest DIR`)"
+        )
+    try:
+        files = sorted(ddir.glob("*_dialogue-structure.txt"))
+    except OSError as exc:
+        raise CorpusError(f"cannot read {ddir}: {exc}") from None
+    if not files:
+        raise CorpusError(f"no *_dialogue-structure.txt files under {ddir}")
+    out = []
+    for f in files:
+        trial = f.name[: -len("_dialogue-structure.txt")]
+        out.append((trial, f, root / ISCOUT_DIR / f"{trial}_iscout.txt"))
+    return out
+
+
+def read_corpus(scout_root: str | Path, *, progress: bool = True) -> tuple[list[dict], Counter]:
+    """Every usable SCOUT++-style row of the corpus, and counts of what was read and skipped."""
+    from tqdm import tqdm
+
+    counts: Counter = Counter()
+    rows: list[dict] = []
+    for trial, dfile, ifile in tqdm(
+        _corpus_files(scout_root), desc="reading SCOUT", unit="trial", disable=not progress
+    ):
+        try:
+            utterances = read_dialogue(dfile, counts)
+            frames = read_frames(ifile) if ifile.is_file() else {}
+        except OSError:
+            counts["unreadable_files"] += 1
+            continue
+        if not frames:
+            counts["trials_without_images"] += 1
+        counts["trials"] += 1
+        rows.extend(trial_rows(trial, utterances, frames, counts))
+    return rows, counts
+
+
+def split_rows(
+    rows: list[dict], *, group_by: str = "file_name", seed: int = 42
+) -> dict[str, list[dict]]:
+    """80/10/10 split with every group (file_name, trial or commander) in one split.
+
+    Groups are shuffled with ``seed`` and filled into train, then validation, then test, by
+    cumulative row count, so the sizes land close to 80/10/10 of the rows.
+    """
+    if group_by not in GROUP_KEYS:
+        raise CorpusError(f"unknown --group-by {group_by!r}; choose one of {', '.join(GROUP_KEYS)}")
+    groups: dict[str, list[dict]] = {}
+    for row in rows:
+        groups.setdefault(str(row[group_by]), []).append(row)
+    keys = sorted(groups)
+    random.Random(seed).shuffle(keys)
+    total = len(rows)
+    cuts = (SPLIT_FRACTIONS[0] * total, (SPLIT_FRACTIONS[0] + SPLIT_FRACTIONS[1]) * total)
+    splits: dict[str, list[dict]] = {"train": [], "validation": [], "test": []}
+    seen = 0
+    for key in keys:
+        name = "train" if seen < cuts[0] else "validation" if seen < cuts[1] else "test"
+        splits[name].extend(groups[key])
+        seen += len(groups[key])
+    return splits
+
+
+def dataset_stats(rows: list[dict], splits: dict[str, list[dict]], counts: Counter) -> dict:
+    """The numbers of the paper's Table I and what was skipped, for ``stats.json``."""
+    labels = Counter(r["label"] for r in rows)
+    structured = sum(parse_label(r["label_raw"]).structured for r in rows)
+    asked = sum(bool(r["wizard_asked"]) for r in rows)
+    return {
+        "source": "scout",
+        "translation_pairs": counts["translation_pairs"],
+        "usable_rows": len(rows),
+        "labels": len(labels),
+        "singleton_labels": sum(1 for n in labels.values() if n == 1),
+        "structured_share": round(structured / len(rows), 4) if rows else 0.0,
+        "wizard_asked": asked,
+        "wizard_asked_share": round(asked / len(rows), 4) if rows else 0.0,
+        "splits": {name: len(part) for name, part in splits.items()},
+        "skipped": {
+            k: counts[k]
+            for k in (
+                "no_image",
+                "no_antecedent",
+                "no_instruction",
+                "malformed_rows",
+                "malformed_files",
+                "unreadable_files",
+                "trials_without_images",
+            )
+        },  # fmt: skip
+        "trials": counts["trials"],
+        "top_labels": labels.most_common(20),
+    }
+
+
+def build_dataset(
+    scout_root: str | Path, *, group_by: str = "file_name", seed: int = 42, progress: bool = True
+) -> tuple[dict[str, list[dict]], dict]:
+    """Read the corpus at ``scout_root`` and return (splits, stats); see the module docstring."""
+    rows, counts = read_corpus(scout_root, progress=progress)
+    if not rows:
+        raise CorpusError(f"no usable translation pairs found under {scout_root}")
+    splits = split_rows(rows, group_by=group_by, seed=seed)
+    stats = dataset_stats(rows, splits, counts)
+    stats.update(group_by=group_by, seed=seed)
+    return splits, stats
+
+
+def format_table(stats: dict) -> str:
+    """Stats as a two-column table in the form of the paper's Table I."""
+    s = stats.get("splits", {})
+    rows = [
+        ("Command-label-image rows", f"{stats.get('translation_pairs', 0):,}"),
+        ("Usable examples", f"{stats.get('usable_rows', 0):,}"),
+        ("Grounded action labels", f"{stats.get('labels', 0):,}"),
+        ("Split strategy", f"Grouped by {str(stats.get('group_by', 'file_name')).replace('_', ' ')}"),
+        ("Train / validation / test",
+         " / ".join(f"{s.get(k, 0):,}" for k in ("train", "validation", "test"))),
+        ("Random seed", str(stats.get("seed", ""))),
+        ("Wizard asked (req-clar)",
+         f"{stats.get('wizard_asked', 0):,} ({100 * stats.get('wizard_asked_share', 0):.1f}%)"),
+        ("Labels parsed into structured actions", f"{100 * stats.get('structured_share', 0):.1f}%"),
+    ]  # fmt: skip
+    width = max(len(k) for k, _ in rows)
+    lines = [f"{'Property':<{width}}  Value", f"{'-' * width}  {'-' * 20}"]
+    lines += [f"{k:<{width}}  {v}" for k, v in rows]
+    return "\n".join(lines)
