@@ -21,8 +21,9 @@ from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
-from asktoact.errors import CorpusError
 from asktoact.grounding.labels import parse_label
+
+from asktoact.errors import CorpusError
 
 DIALOGUE_DIR = Path("data/dialogue-structure/tab-delimited")
 ISCOUT_DIR = Path("data/iSCOUT/tab-delimited")

@@ -1,0 +1,24 @@
+"""``ask-to-act labels parse "<label>"``: a label's actions, canonical form and attributes."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from asktoact.grounding.labels import parse_label
+
+
+def register(subparsers) -> None:
+    """Add the ``labels`` command and its ``parse`` subcommand."""
+    parser = subparsers.add_parser("labels", help="the SCOUT action-label grammar")
+    sub = parser.add_subparsers(dest="labels_command", metavar="SUBCOMMAND")
+    parser.set_defaults(func=lambda args: (parser.print_help(), 2)[1])
+    parse = sub.add_parser("parse", help="print one label's parse as a JSON object")
+    parse.add_argument("label", nargs="+", help="raw robot-navigator text, e.g. 'turn right 90,'")
+    parse.set_defaults(func=run_parse)
+
+
+def run_parse(args: argparse.Namespace) -> int:
+    """Print ``{"raw", "canonical", "actions", "attributes"}`` for the label."""
+    print(json.dumps(parse_label(" ".join(args.label)).to_dict(), ensure_ascii=False))
+    return 0
