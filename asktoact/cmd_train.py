@@ -1,0 +1,148 @@
+"""``ask-to-act train`` and ``ask-to-act predict``: fit a text action classifier, query one.
+
+``train`` writes the model folder and its ``metrics.json``; ``predict`` prints the top-5 labels
+of one command with their probabilities and the top-1/top-2 margin.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from asktoact.errors import AskToActError
+
+# CLI flag (argparse dest) -> transformer config field; only flags given are passed on.
+TRANSFORMER_FLAGS = {
+    "text_model": "text_model",
+    "epochs": "epochs",
+    "seed": "seed",
+    "lr": "lr",
+    "head_lr": "head_lr",
+    "batch_size": "batch_size",
+    "eval_batch_size": "eval_batch_size",
+    "grad_accum": "grad_accum",
+    "weight_decay": "weight_decay",
+    "warmup_ratio": "warmup_ratio",
+    "max_length": "max_length",
+    "fit_max_length": "fit_max_length",
+    "pad_to_max_length": "pad_to_max_length",
+    "bucket": "length_bucketing",
+    "threads": "threads",
+    "freeze_encoder": "freeze_encoder",
+    "label_smoothing": "label_smoothing",
+}
+TFIDF_FLAGS = {"C": "C", "seed": "seed"}
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``train`` and ``predict`` subcommands."""
+    _register_train(sub)
+    p = sub.add_parser("predict", help="print the top-5 labels of one command")
+    p.add_argument("--model", required=True, metavar="DIR", help="a trained model folder")
+    p.add_argument("text", nargs="+", help="the command, e.g. 'turn a bit left'")
+    p.add_argument("--k", type=int, default=5, help="how many labels to print (default 5)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead")
+    p.set_defaults(func=_predict)
+
+
+def _register_train(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("train", help="train a text action classifier and write metrics.json")
+    p.add_argument("--model", choices=("tfidf", "transformer"), default="tfidf")
+    p.add_argument("--data", default="embedded", help="a dataset folder, or 'embedded'")
+    p.add_argument("--out", required=True, metavar="DIR", help="model folder to write")
+    p.add_argument("--clar-aug", type=float, default=0.55, help="augmentation prob. (0 = off)")
+    p.add_argument("--seed", type=int, default=42)
+    p.add_argument("--limit", type=int, default=0, help="use only the first N training rows")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--C", type=float, default=None, help="tfidf: inverse regularisation")
+    t = p.add_argument_group("transformer (defaults: the paper's recipe)")
+    t.add_argument("--text-model", default=None, help="model id or folder (default: MiniLM)")
+    t.add_argument("--epochs", type=int, default=None, help="default 8")
+    t.add_argument("--lr", type=float, default=None, help="default 1e-5")
+    t.add_argument("--head-lr", type=float, default=None, help="new head's lr (default: --lr)")
+    t.add_argument("--batch-size", type=int, default=None, help="default 8")
+    t.add_argument("--eval-batch-size", type=int, default=None, help="default 16")
+    t.add_argument("--grad-accum", type=int, default=None, help="default 2")
+    t.add_argument("--weight-decay", type=float, default=None, help="default 0.01")
+    t.add_argument("--warmup-ratio", type=float, default=None, help="default 0.06")
+    t.add_argument("--max-length", type=int, default=None, help="default 256")
+    t.add_argument("--fit-max-length", action="store_true", default=None,
+                   help="cut max length to the longest training input")  # fmt: skip
+    t.add_argument("--pad-to-max-length", action="store_true", default=None,
+                   help="pad every batch to max length (default: dynamic padding)")  # fmt: skip
+    t.add_argument("--bucket", action="store_true", default=None,
+                   help="length-bucketed training batches")  # fmt: skip
+    t.add_argument("--threads", type=int, default=None, help="torch threads (0 = torch default)")
+    t.add_argument("--freeze-encoder", action="store_true", default=None,
+                   help="train only the classification head on cached encoder features")  # fmt: skip
+    t.add_argument("--label-smoothing", type=float, default=None, help="default 0.0")
+    p.set_defaults(func=_train)
+
+
+def _config(args: argparse.Namespace) -> dict:
+    flags = TRANSFORMER_FLAGS if args.model == "transformer" else TFIDF_FLAGS
+    config = {
+        field: getattr(args, dest)
+        for dest, field in flags.items()
+        if getattr(args, dest) is not None
+    }
+    if args.model == "tfidf":
+        ignored = [d for d in TRANSFORMER_FLAGS if d != "seed" and getattr(args, d) is not None]
+        if ignored:
+            raise AskToActError(f"flags for --model transformer only: {', '.join(ignored)}")
+    if args.quiet and args.model == "transformer":
+        config["progress"] = False
+    return config
+
+
+def _train(args: argparse.Namespace) -> int:
+    from asktoact.grounding.data import load_splits
+    from asktoact.grounding.models.training import train_and_save
+
+    config = _config(args)
+    splits = load_splits(args.data, seed=args.seed)
+    if args.limit:
+        splits["train"] = splits["train"][: args.limit]
+    if not splits.get("train"):
+        raise AskToActError(f"{args.data}: the training split is empty")
+
+    def log(line: str) -> None:
+        print(line, file=sys.stderr, flush=True)
+
+    try:
+        metrics = train_and_save(
+            args.model,
+            config,
+            splits,
+            args.out,
+            clar_aug=args.clar_aug,
+            seed=args.seed,
+            settings={"data": str(args.data), "limit": args.limit},
+            log=log,
+        )
+    except ValueError as exc:  # bad settings from config validation
+        raise AskToActError(str(exc)) from None
+    shown = {k: v for k, v in metrics.items() if k not in ("settings", "history")}
+    print(json.dumps(shown, indent=2))
+    print(f"wrote {args.out}/model.json and metrics.json", file=sys.stderr)
+    return 0
+
+
+def _predict(args: argparse.Namespace) -> int:
+    from asktoact.grounding.models import load_model
+
+    if args.k < 1:
+        raise AskToActError("--k must be at least 1")
+    clf = load_model(args.model)
+    text = " ".join(args.text)
+    top = clf.top_k(text, k=max(args.k, 2))
+    margin = top[0][1] - top[1][1] if len(top) > 1 else top[0][1]
+    top = top[: args.k]
+    if args.json:
+        print(json.dumps({"text": text, "top": [list(t) for t in top], "margin": margin}))
+        return 0
+    for label, prob in top:
+        print(f"{prob:.4f}  {label}")
+    print(f"margin  {margin:.4f}")
+    return 0

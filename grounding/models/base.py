@@ -1,0 +1,153 @@
+"""What every text action classifier shares: the label vocabulary, clarification augmentation,
+top-k metrics and the ``model.json`` manifest of a model folder.
+
+A model folder holds ``model.json`` (``{"kind": ..., "format": 1, "classes": [...], ...}``)
+beside the weights of that kind. Nothing here or in the model kinds unpickles a file: weights are
+safetensors, vocabularies and settings are JSON.
+"""
+
+from __future__ import annotations
+
+import json
+import random
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from asktoact.grounding.data import write_json
+from asktoact.grounding.labels import append_clarification, extract_attributes
+
+from asktoact.errors import ArtifactError
+
+MANIFEST = "model.json"
+FORMAT_VERSION = 1
+TOP_K = 5
+
+
+class TextClassifier:
+    """The interface every model kind implements (scikit-learn shaped).
+
+    ``fit(train_rows, val_rows=None)``, ``classes_`` (fixed label vocabulary),
+    ``predict_proba(instructions, images=None)`` -> (N, len(classes_)) raw softmax
+    probabilities, ``save(folder)``; :func:`asktoact.grounding.models.load_model` reads it back.
+    """
+
+    kind = "abstract"
+    classes_: list[str]
+
+    def fit(self, train_rows: Sequence[dict], val_rows: Sequence[dict] | None = None):
+        """Train on rows with ``instruction`` and ``label``; returns self."""
+        raise NotImplementedError
+
+    def predict_proba(self, instructions: Sequence[str], images=None) -> np.ndarray:
+        """Raw softmax probabilities over ``classes_``; ``images`` is ignored by text models."""
+        raise NotImplementedError
+
+    def save(self, folder: str | Path) -> Path:
+        """Write the model folder (``model.json`` and weights)."""
+        raise NotImplementedError
+
+    def top_k(self, instruction: str, k: int = TOP_K) -> list[tuple[str, float]]:
+        """The k most probable labels of one instruction, best first."""
+        probs = self.predict_proba([instruction])[0]
+        order = np.argsort(-probs, kind="stable")[:k]
+        return [(self.classes_[i], float(probs[i])) for i in order]
+
+
+def label_vocabulary(rows: Sequence[dict]) -> list[str]:
+    """The sorted set of training labels: the fixed label vocabulary of a model."""
+    labels = sorted({row["label"] for row in rows})
+    if not labels:
+        raise ArtifactError("no training rows: cannot build a label vocabulary")
+    return labels
+
+
+def augment_rows(rows: Sequence[dict], prob: float, seed: int) -> list[dict]:
+    """Clarification augmentation (paper IV-C), drawn once per row with its own seed.
+
+    Each row independently, with probability ``prob``, gets ``" Clarification: <slot> =
+    <value>"`` appended, the slot chosen uniformly among the gold label's attributes (never the
+    full label). Rows whose label has no attribute stay as they are. Returns new row dicts;
+    augmented ones carry ``"clarification": "<slot>=<value>"``.
+    """
+    if not 0.0 <= prob <= 1.0:
+        raise ValueError(f"clarification augmentation probability must be in [0, 1], got {prob}")
+    rng = random.Random(seed)
+    out = []
+    for row in rows:
+        draw, pick = rng.random(), rng.random()  # two draws per row, so rows do not interact
+        attrs = sorted(extract_attributes(row["label"]).items())
+        if draw >= prob or not attrs:
+            out.append(dict(row))
+            continue
+        slot, value = attrs[min(int(pick * len(attrs)), len(attrs) - 1)]
+        new = dict(row)
+        new["instruction"] = append_clarification(row["instruction"], slot, value)
+        new["clarification"] = f"{slot}={value}"
+        out.append(new)
+    return out
+
+
+def label_indices(classes: Sequence[str], labels: Sequence[str]) -> np.ndarray:
+    """Index of each label in ``classes``; -1 for a label the model never saw."""
+    index = {c: i for i, c in enumerate(classes)}
+    return np.array([index.get(label, -1) for label in labels], dtype=np.int64)
+
+
+def topk_accuracy(probs: np.ndarray, gold: np.ndarray, k: int) -> float:
+    """Fraction of rows whose gold index is among the k most probable (unseen gold = miss)."""
+    if len(gold) == 0:
+        return float("nan")
+    k = min(k, probs.shape[1])
+    top = np.argsort(-probs, axis=1, kind="stable")[:, :k]
+    return float(np.mean((top == gold[:, None]).any(axis=1)))
+
+
+def evaluate(clf: TextClassifier, rows: Sequence[dict]) -> dict:
+    """Top-1 and top-5 accuracy of ``clf`` on rows, and the share of gold labels it knows."""
+    if not rows:
+        return {"n": 0, "accuracy": None, "top5": None, "label_coverage": None}
+    probs = clf.predict_proba([r["instruction"] for r in rows])
+    gold = label_indices(clf.classes_, [r["label"] for r in rows])
+    return {
+        "n": len(rows),
+        "accuracy": topk_accuracy(probs, gold, 1),
+        "top5": topk_accuracy(probs, gold, TOP_K),
+        "label_coverage": float(np.mean(gold >= 0)),
+    }
+
+
+def softmax(scores: np.ndarray) -> np.ndarray:
+    """Row-wise softmax in float64, so rows sum to 1 within rounding."""
+    scores = np.asarray(scores, dtype=np.float64)
+    scores = scores - scores.max(axis=1, keepdims=True)
+    exp = np.exp(scores)
+    return exp / exp.sum(axis=1, keepdims=True)
+
+
+def write_manifest(folder: str | Path, kind: str, classes: Sequence[str], **extra) -> Path:
+    """Write ``model.json`` last, so its presence marks a complete model folder."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    manifest = {"kind": kind, "format": FORMAT_VERSION, "classes": list(classes), **extra}
+    write_json(folder / MANIFEST, manifest)
+    return folder
+
+
+def read_manifest(folder: str | Path) -> dict:
+    """Read and check ``model.json``; a missing or corrupt one raises ArtifactError."""
+    path = Path(folder) / MANIFEST
+    if not path.is_file():
+        raise ArtifactError(f"{folder} is not a model folder (no {MANIFEST})")
+    try:
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ArtifactError(f"{path}: corrupt model manifest ({exc})") from None
+    if not isinstance(manifest, dict) or not isinstance(manifest.get("kind"), str):
+        raise ArtifactError(f"{path}: model manifest has no 'kind'")
+    if manifest.get("format") != FORMAT_VERSION:
+        raise ArtifactError(f"{path}: unsupported model format {manifest.get('format')!r}")
+    classes = manifest.get("classes")
+    if not isinstance(classes, list) or not classes or not all(isinstance(c, str) for c in classes):
+        raise ArtifactError(f"{path}: model manifest has no label vocabulary")
+    return manifest

@@ -1,0 +1,164 @@
+"""TF-IDF + logistic regression: the lightweight baseline (paper IV-D), with scikit-learn.
+
+Storage (no pickle): ``model.json`` holds the kind, label vocabulary and settings;
+``vocab.json`` the n-gram vocabulary of each vectoriser in column order; ``weights.safetensors``
+the idf vectors, the coefficient matrix and intercepts as float64 arrays. Loading rebuilds the
+vectorisers from the vocabularies and computes the multinomial softmax directly, so nothing
+executable is ever read from disk.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+from asktoact.grounding.models.base import (
+    TextClassifier,
+    label_indices,
+    label_vocabulary,
+    softmax,
+    write_manifest,
+)
+from safetensors.numpy import load_file, save_file
+from sklearn.feature_extraction.text import TfidfVectorizer
+from sklearn.linear_model import LogisticRegression
+
+from asktoact.errors import ArtifactError
+
+WEIGHTS = "weights.safetensors"
+VOCAB = "vocab.json"
+
+
+@dataclass
+class TfidfConfig:
+    """Settings of the TF-IDF + logistic regression baseline."""
+
+    word_ngrams: tuple[int, int] = (1, 2)  # word n-gram range; (0, 0) turns word features off
+    char_ngrams: tuple[int, int] = (2, 5)  # char_wb n-gram range; (0, 0) turns them off
+    sublinear_tf: bool = True  # 1 + log(tf): long rambling commands do not dominate
+    min_df: int = 1  # keep n-grams seen at least this often in training
+    C: float = 20.0  # inverse L2 strength of the logistic regression
+    max_iter: int = 3000  # lbfgs iterations
+    seed: int = 42
+
+    def __post_init__(self):
+        self.word_ngrams = tuple(int(x) for x in self.word_ngrams)
+        self.char_ngrams = tuple(int(x) for x in self.char_ngrams)
+        for name in ("word_ngrams", "char_ngrams"):
+            lo, hi = getattr(self, name)
+            if (lo, hi) != (0, 0) and not 1 <= lo <= hi:
+                raise ValueError(f"{name} must be (0, 0) or 1 <= low <= high, got {(lo, hi)}")
+        if self.word_ngrams == (0, 0) and self.char_ngrams == (0, 0):
+            raise ValueError("at least one of word_ngrams / char_ngrams must be on")
+        if self.C <= 0 or self.max_iter < 1 or self.min_df < 1:
+            raise ValueError("C must be > 0, max_iter >= 1 and min_df >= 1")
+
+    def vectorizer_params(self) -> list[dict]:
+        """The keyword arguments of each TfidfVectorizer, in feature-column order."""
+        params = []
+        for analyzer, rng in (("word", self.word_ngrams), ("char_wb", self.char_ngrams)):
+            if rng != (0, 0):
+                params.append(
+                    {
+                        "analyzer": analyzer,
+                        "ngram_range": list(rng),
+                        "sublinear_tf": self.sublinear_tf,
+                        "lowercase": True,
+                        "token_pattern": r"(?u)\b\w+\b",  # keep one-character words ("a", "2")
+                    }
+                )
+        return params
+
+
+def _vectorizer(params: dict, **extra) -> TfidfVectorizer:
+    kwargs = dict(params, ngram_range=tuple(params["ngram_range"]))
+    if kwargs["analyzer"] != "word":
+        kwargs.pop("token_pattern")
+    return TfidfVectorizer(**kwargs, **extra)
+
+
+class TfidfClassifier(TextClassifier):
+    """Word and character n-gram TF-IDF features into a multinomial logistic regression."""
+
+    kind = "tfidf"
+
+    def __init__(self, config: TfidfConfig | None = None):
+        self.config = config if config is not None else TfidfConfig()
+        self.classes_: list[str] = []
+        self._vectorizers: list[TfidfVectorizer] = []
+        self._coef = np.zeros((0, 0))
+        self._intercept = np.zeros(0)
+
+    def _features(self, texts: Sequence[str]):
+        return sp.hstack([v.transform(list(texts)) for v in self._vectorizers]).tocsr()
+
+    def fit(self, train_rows: Sequence[dict], val_rows: Sequence[dict] | None = None):
+        """Fit vectorisers and the regression on the training rows (``val_rows`` unused)."""
+        self.classes_ = label_vocabulary(train_rows)
+        texts = [r["instruction"] for r in train_rows]
+        y = label_indices(self.classes_, [r["label"] for r in train_rows])
+        cfg = self.config
+        self._vectorizers = [
+            _vectorizer(p, min_df=cfg.min_df).fit(texts) for p in cfg.vectorizer_params()
+        ]
+        lr = LogisticRegression(C=cfg.C, max_iter=cfg.max_iter, random_state=cfg.seed)
+        lr.fit(self._features(texts), y)
+        coef = np.zeros((len(self.classes_), lr.coef_.shape[1]))
+        intercept = np.full(len(self.classes_), -1e9)
+        if len(lr.classes_) == 2 and lr.coef_.shape[0] == 1:  # binary: sklearn keeps one row
+            coef[lr.classes_[1]], intercept[lr.classes_[1]] = lr.coef_[0], lr.intercept_[0]
+            intercept[lr.classes_[0]] = 0.0
+        else:
+            coef[lr.classes_], intercept[lr.classes_] = lr.coef_, lr.intercept_
+        self._coef, self._intercept = coef, intercept
+        return self
+
+    def predict_proba(self, instructions: Sequence[str], images=None) -> np.ndarray:
+        """Softmax of the regression scores, (N, len(classes_))."""
+        if not self._vectorizers:
+            raise ArtifactError("the TF-IDF model is not fitted")
+        X = self._features([str(t) for t in instructions])
+        return softmax(X @ self._coef.T + self._intercept)
+
+    def save(self, folder: str | Path) -> Path:
+        """Write vocabularies (JSON), arrays (safetensors) and ``model.json`` (last)."""
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        vocabs = []
+        arrays = {"coef": self._coef, "intercept": self._intercept}
+        for i, vec in enumerate(self._vectorizers):
+            terms = sorted(vec.vocabulary_, key=vec.vocabulary_.get)
+            vocabs.append(terms)
+            arrays[f"idf_{i}"] = np.asarray(vec.idf_, dtype=np.float64)
+        (folder / VOCAB).write_text(json.dumps(vocabs, ensure_ascii=False), encoding="utf-8")
+        save_file({k: np.ascontiguousarray(v) for k, v in arrays.items()}, str(folder / WEIGHTS))
+        config = asdict(self.config)
+        return write_manifest(folder, self.kind, self.classes_, config=config)
+
+    @classmethod
+    def load(cls, folder: str | Path, manifest: dict) -> TfidfClassifier:
+        """Rebuild a saved model; missing or inconsistent files raise ArtifactError."""
+        folder = Path(folder)
+        try:
+            clf = cls(TfidfConfig(**manifest.get("config", {})))
+            vocabs = json.loads((folder / VOCAB).read_text(encoding="utf-8"))
+            arrays = load_file(str(folder / WEIGHTS))
+        except Exception as exc:  # safetensors raises its own error type on a corrupt file
+            raise ArtifactError(f"{folder}: cannot read the TF-IDF model ({exc})") from None
+        clf.classes_ = list(manifest["classes"])
+        params = clf.config.vectorizer_params()
+        if len(vocabs) != len(params) or any(f"idf_{i}" not in arrays for i in range(len(params))):
+            raise ArtifactError(f"{folder}: TF-IDF vocabularies do not match the settings")
+        for i, (p, terms) in enumerate(zip(params, vocabs, strict=True)):
+            vec = _vectorizer(p, vocabulary={t: j for j, t in enumerate(terms)})
+            vec.idf_ = arrays[f"idf_{i}"]
+            clf._vectorizers.append(vec)
+        clf._coef, clf._intercept = arrays.get("coef"), arrays.get("intercept")
+        n_features = sum(len(t) for t in vocabs)
+        if clf._coef is None or clf._coef.shape != (len(clf.classes_), n_features):
+            raise ArtifactError(f"{folder}: TF-IDF weights do not match the vocabulary")
+        return clf

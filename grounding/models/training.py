@@ -1,0 +1,94 @@
+"""Train one classifier on a dataset, evaluate it, and write the model folder with metrics.json.
+
+The steps are named so the CLI, the benchmark and tests reuse them: :func:`prepare_rows`
+(clarification augmentation of the training split only), :func:`fit_timed`, :func:`score_splits`
+and :func:`train_and_save`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from asktoact.grounding.data import write_json
+from asktoact.grounding.models import make_model
+from asktoact.grounding.models.base import TextClassifier, augment_rows, evaluate
+
+METRICS = "metrics.json"
+
+
+def prepare_rows(splits: dict[str, list[dict]], clar_aug: float, seed: int) -> dict[str, list]:
+    """Splits ready for training: the train split augmented with probability ``clar_aug``;
+    validation and test rows are never augmented."""
+    out = dict(splits)
+    out["train"] = (
+        augment_rows(splits.get("train", []), clar_aug, seed)
+        if clar_aug
+        else list(splits.get("train", []))
+    )
+    return out
+
+
+def fit_timed(clf: TextClassifier, train: list[dict], val: list[dict] | None) -> float:
+    """Fit ``clf`` and return the wall time in seconds."""
+    start = time.perf_counter()
+    clf.fit(train, val)
+    return time.perf_counter() - start
+
+
+def score_splits(clf: TextClassifier, splits: dict[str, list[dict]]) -> dict:
+    """``val_accuracy``, ``val_top5``, and ``test_*`` when there is a test split."""
+    metrics = {}
+    for name, prefix in (("validation", "val"), ("test", "test")):
+        rows = splits.get(name) or []
+        if not rows:
+            continue
+        result = evaluate(clf, rows)
+        metrics[f"{prefix}_accuracy"] = result["accuracy"]
+        metrics[f"{prefix}_top5"] = result["top5"]
+        metrics[f"{prefix}_n"] = result["n"]
+        metrics[f"{prefix}_label_coverage"] = result["label_coverage"]
+    return metrics
+
+
+def train_and_save(
+    kind: str,
+    config,
+    splits: dict[str, list[dict]],
+    out: str | Path,
+    *,
+    clar_aug: float,
+    seed: int,
+    settings: dict | None = None,
+    log: Callable[[str], None] | None = None,
+) -> dict:
+    """Train ``kind`` on ``splits``, save it to ``out`` and write ``metrics.json`` there."""
+    clf = make_model(kind, config)
+    if log is not None and hasattr(clf, "log"):
+        clf.log = log
+    rows = prepare_rows(splits, clar_aug, seed)
+    n_aug = sum(1 for r in rows["train"] if "clarification" in r)
+    seconds = fit_timed(clf, rows["train"], rows.get("validation") or None)
+    metrics = score_splits(clf, rows)
+    clf.save(out)
+    metrics.update(
+        {
+            "train_seconds": round(seconds, 2),
+            "n_train": len(rows["train"]),
+            "n_train_augmented": n_aug,
+            "n_classes": len(clf.classes_),
+            "settings": {
+                "model": kind,
+                "clar_aug": clar_aug,
+                "seed": seed,
+                "config": dataclasses.asdict(clf.config),
+                **(settings or {}),
+            },
+        }
+    )
+    if hasattr(clf, "history"):
+        metrics["history"] = clf.history
+    write_json(Path(out) / METRICS, metrics)
+    return metrics
