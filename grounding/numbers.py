@@ -99,3 +99,30 @@ def format_number(value: float) -> str:
     if value == int(value):
         return str(int(value))
     return f"{value:.3f}".rstrip("0").rstrip(".")
+
+
+_WORDS_BY_VALUE = {v: w for w, v in UNITS_WORDS.items() if w not in ("a", "an", "oh")}
+_TENS_BY_VALUE = {v: w for w, v in TENS_WORDS.items() if w != "fourty"}
+
+
+def number_to_words(value: int, *, style: str = "plain") -> str:
+    """Spell a whole number 0..999 as a person says it: 45 -> "forty five", 180 -> "one
+    hundred and eighty", or with ``style="short"`` the SCOUT habit "one eighty".
+    :func:`parse_number` reads every form back to ``value``."""
+    n = int(value)
+    if not 0 <= n <= 999:
+        return str(n)
+    hundreds, rest = divmod(n, 100)
+    if style == "short" and hundreds and rest and rest % 10 == 0 and rest >= 20:
+        return f"{_WORDS_BY_VALUE[hundreds]} {_TENS_BY_VALUE[rest]}"
+    parts = []
+    if hundreds:
+        parts.append(f"{_WORDS_BY_VALUE[hundreds]} hundred")
+    if rest or not hundreds:
+        if rest < 20:
+            words = _WORDS_BY_VALUE[rest]
+        else:
+            tens, ones = divmod(rest, 10)
+            words = _TENS_BY_VALUE[tens * 10] + (f" {_WORDS_BY_VALUE[ones]}" if ones else "")
+        parts.append(("and " if hundreds else "") + words)
+    return " ".join(parts)

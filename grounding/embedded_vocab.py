@@ -1,0 +1,88 @@
+"""Words of the embedded generator: the places of the simulated ``main`` world and how a
+commander might name them, fillers, politeness, and the wizard's clarification questions.
+
+All text here is written for this project; none of it comes from the SCOUT corpus. Place names
+are the lower-case canonical spellings that :func:`asktoact.grounding.labels.normalize_place`
+gives, so generated labels are fixed points of the grammar.
+"""
+
+from __future__ import annotations
+
+ROOMS = {
+    "foyer": ["the foyer", "the entry", "the entrance area"],
+    "kitchen": ["the kitchen"],
+    "tv room": ["the tv room", "the room with the tv", "the television room"],
+    "conference room": ["the conference room", "the conf room", "the meeting room"],
+    "dark room": ["the dark room", "the unlit room"],
+    "cleaning room": ["the cleaning room", "the supply room"],
+    "office": ["the office"],
+    "shoe start room": ["the shoe start room", "the starting room"],
+    "construction room": ["the construction room", "the room under construction"],
+}  # fmt: skip
+HALLWAYS = {
+    "tv hallway": ["the tv hallway", "the hallway by the tv room"],
+    "kitchen hallway": ["the kitchen hallway", "the hall by the kitchen"],
+    "office hallway": ["the office hallway", "the hall outside the office"],
+    "stairwell hallway": ["the stairwell hallway", "the hallway by the stairs"],
+}  # fmt: skip
+DOORWAY_ROOMS = (
+    "dark room", "office", "kitchen", "conference room", "cleaning room", "tv room",
+    "construction room", "shoe start room",
+)  # fmt: skip
+"""Rooms with a doorway to the hall, named "<room> - hall doorway"."""
+DOORWAYS = {f"{room} - hall doorway": room for room in DOORWAY_ROOMS}
+OBJECTS = {
+    "bucket with rope": ["the orange bucket", "the bucket with the rope", "the orange bucket with rope"],
+    "shovel": ["the shovel"],
+    "ladder": ["the ladder"],
+    "conference table": ["the conference table", "the big table"],
+    "luggage": ["the luggage", "the suitcase", "the bags"],
+    "shoes on crate": ["the shoes on the crate", "the crate with the shoes"],
+}  # fmt: skip
+RELATIVE = {
+    "front wall ahead": ["the wall in front of you", "the wall ahead", "the front wall"],
+    "doorway ahead": ["the doorway ahead", "the doorway in front of you", "the door ahead"],
+    "center of the current room": ["the center of the room", "the middle of this room"],
+}  # fmt: skip
+PLACES = sorted({*ROOMS, *HALLWAYS, *DOORWAYS, *OBJECTS, *RELATIVE})
+"""Every goto target the embedded labels use."""
+
+HEADING_WEIGHTS = {
+    "north": 4, "south": 4, "east": 4, "west": 4,
+    "northeast": 1, "northwest": 1, "southeast": 1, "southwest": 1,
+}  # fmt: skip
+HEADINGS = {
+    "north": ["north"], "south": ["south"], "east": ["east"], "west": ["west"],
+    "northeast": ["northeast", "north east"], "northwest": ["northwest", "north west"],
+    "southeast": ["southeast", "south east"], "southwest": ["southwest", "south west"],
+}  # fmt: skip
+TURN_DEGREES = {10: 2, 15: 2, 20: 4, 30: 4, 45: 14, 60: 2, 90: 24, 120: 1, 135: 1, 270: 1, 360: 3}
+"""Relative weights of turn magnitudes, heavy on 90 and 45 as in SCOUT."""
+MOVE_FEET = {1: 5, 2: 8, 3: 10, 4: 6, 5: 10, 6: 3, 8: 3, 10: 6, 12: 1, 15: 2, 20: 1}
+MOVE_METERS = {1: 2, 2: 2, 3: 1}
+
+PREFIXES = {
+    "": 30, "um": 5, "uh": 3, "robot": 6, "okay": 6, "okay robot": 3, "alright": 3,
+    "now": 3, "next": 2, "so": 2, "robot please": 2,
+}  # fmt: skip
+POLITE = {"": 30, "please": 5, "can you": 6, "could you": 4, "go ahead and": 2, "i want you to": 2}
+SUFFIXES = {"": 30, "please": 4, "thanks": 1, "for me": 1, "now": 1}
+JOINERS = {" and ": 5, " then ": 3, " and then ": 4, " after that ": 1}
+PAUSE = "<pause>"
+
+IMAGE_PHRASES = [
+    "take a picture", "send a picture", "send me a photo", "take a photo", "snap a picture",
+    "send an image", "photo", "picture please", "take a pic", "send me what you see",
+]  # fmt: skip
+STOP_PHRASES = ["stop", "stop there", "halt", "hold on stop", "stop moving", "freeze"]
+
+QUESTIONS = {
+    "angle": ["How many degrees should I turn?", "How far should I turn?"],
+    "direction": ["Which way should I turn, left or right?", "Left or right?"],
+    "distance": ["How far should I move?", "How many feet should I go?"],
+    "traversal": ["Should I go into the room or stop at the doorway?",
+                  "Do you want me to go inside or just up to it?"],
+    "target": ["Which doorway do you mean?", "Which one should I go to?"],
+    "image": ["Would you like a picture when I'm done?", "Should I send an image?"],
+}  # fmt: skip
+"""The wizard's clarification questions per slot (written for this project)."""
