@@ -40,13 +40,14 @@ MAX_LABEL_CHARS = 2000
 """Longer input is cut before parsing; SCOUT's longest label is under 200 characters."""
 
 
-
 @dataclass(frozen=True)
 class Action:
     """One primitive robot action; fields that do not apply to ``kind`` stay None."""
 
     kind: str
-    direction: str | None = None  # turn: left|right|None (None = unspecified); move: forward|back|left|right
+    direction: str | None = (
+        None  # turn: left|right|None (None = unspecified); move: forward|back|left|right
+    )
     degrees: float | None = None  # turn: magnitude in degrees
     heading: str | None = None  # face: compass heading (north ... northwest)
     landmark: str | None = None  # face: a named landmark instead of a heading
@@ -128,7 +129,7 @@ _RE_TURN = re.compile(
 _RE_FACE = re.compile(r"^(?:turn\s+(?:to\s+)?)?(?:to\s+)?face\s+(?:the\s+)?(?P<what>.+)$")
 _RE_MOVE = re.compile(
     rf"^(?:move|go|drive)?\s*(?P<dir>forward|forwards|ahead|straight|back|backward|backwards|left|right)?"
-    rf"\s*(?P<num>{_NUM})\s*(?P<unit>{_UNIT})?\s*(?P<dir2>forward|forwards|back|backward|backwards)?$"
+    rf"\s*(?:about|approximately|roughly|around|approx)?\s*(?P<num>{_NUM})\s*(?P<unit>{_UNIT})?\s*(?P<dir2>forward|forwards|back|backward|backwards)?$"
 )
 _RE_BACKUP = re.compile(rf"^back\s*up\s*(?P<num>{_NUM})?\s*(?P<unit>{_UNIT})?$")
 _RE_GOTO = re.compile(
@@ -158,8 +159,14 @@ def _turn(clause: str) -> Action | None:
     return Action("turn", direction=direction, degrees=float(num))
 
 
+_RE_FACE_HEADING = re.compile(
+    r"^(?:turn|point|look)\s+(?:to\s+(?:the\s+)?|so\s+you'?re\s+facing\s+)?(?:directly\s+|due\s+)?"
+    r"(?P<what>(?:north|south)(?:\s*-?\s*(?:east|west))?|east|west|ne|nw|se|sw)$"
+)
+
+
 def _face(clause: str) -> Action | None:
-    m = _RE_FACE.match(clause)
+    m = _RE_FACE.match(clause) or _RE_FACE_HEADING.match(clause)
     if not m:
         return None
     what = m.group("what").strip()
@@ -207,6 +214,9 @@ def _move_action(direction: str, value: float, unit: str) -> Action:
 
 
 def _goto(clause: str) -> Action | None:
+    if clause.startswith("enter "):  # "enter the room"
+        target = normalize_place(clause[len("enter ") :])
+        return Action("goto", mode="into", target=target) if target else None
     m = _RE_GOTO.match(clause)
     if not m:
         return None
@@ -216,7 +226,12 @@ def _goto(clause: str) -> Action | None:
         return None
     if mode in ("towards", "toward", "until", "as close as you can to", "as far as", ""):
         mode = "to"
-    if clause.startswith("return") and target in ("start", "starting point", "start point", "starting position"):
+    if clause.startswith("return") and target in (
+        "start",
+        "starting point",
+        "start point",
+        "starting position",
+    ):
         target = "start"
     return Action("goto", mode=mode, target=normalize_place(target))
 
@@ -224,6 +239,7 @@ def _goto(clause: str) -> Action | None:
 def parse_clause(clause: str) -> Action:
     """Parse one normalised clause into an Action (``unparsed`` when nothing matches)."""
     c = re.sub(r"^(?:then|and|and then|please|robot|ok(?:ay)?)\s+", "", clause.strip())
+    c = re.sub(r"^(?:mvoe|moce)\b", "move", c)  # typos in the wizard's typed text
     c = re.sub(r"\s+(?:please|now)$", "", c)
     if not c:
         return Action("unparsed", text=clause)
@@ -233,7 +249,9 @@ def parse_clause(clause: str) -> Action:
         return Action("cancel")
     photo = _PHOTO.match(c)
     if photo:
-        return Action("photo", target=normalize_place(photo.group("of")) if photo.group("of") else None)
+        return Action(
+            "photo", target=normalize_place(photo.group("of")) if photo.group("of") else None
+        )
     for parser in (_face, _turn, _move, _goto):
         action = parser(c)
         if action is not None:
@@ -243,18 +261,30 @@ def parse_clause(clause: str) -> Action:
 
 # ---------------------------------------------------------------- whole labels
 
-_SPLIT = re.compile(r"\s*,\s*|\s+(?:and\s+)?then\s+|\s+and\s+(?=(?:turn|move|send|take|image|photo|go|face|back)\b)")
+_SPLIT = re.compile(
+    r"\s*,\s*|\s+(?:and\s+)?then\s+|\s+and\s+(?=(?:turn|move|send|take|image|photo|go|face|back)\b)"
+)
 _CONNECTIVES = {"then", "and", "and then", "next"}
-_PHOTO_SUFFIX = re.compile(r"^(?P<head>.+?)\s+(?P<photo>(?:send|take)\s+(?:an?\s+)?(?:image|photo|picture))$")
+_PHOTO_SUFFIX = re.compile(
+    r"^(?P<head>.+?)\s+(?P<photo>(?:send|take)\s+(?:an?\s+)?(?:image|photo|picture))$"
+)
+
+
+_RUN_ON = re.compile(
+    r"(degrees|degree|feet|foot|ft|meters|image|photo|\d)\s+"
+    r"(?=(?:move|turn|rotate|send|take|image|photo|picture)\b)"
+)
+"""A clause that starts right after a complete one, without a comma ("turn right 90 degrees
+move forward 3 feet")."""
 
 
 def _clauses(text: str) -> list[str]:
-    parts = [p for p in _SPLIT.split(text) if p and p.strip() and p.strip() not in _CONNECTIVES]
+    text = _RUN_ON.sub(r"\1, ", text)
     out: list[str] = []
-    for p in parts:
-        m = _PHOTO_SUFFIX.match(p)  # "turn to face north send image"
+    for p in _SPLIT.split(text):
+        m = _PHOTO_SUFFIX.match(p or "")  # "turn to face north send image"
         out.extend([m.group("head"), m.group("photo")] if m else [p])
-    return out
+    return [p for p in out if p and p.strip() and p.strip() not in _CONNECTIVES]
 
 
 def parse_label(text: object) -> ParsedLabel:
@@ -264,7 +294,9 @@ def parse_label(text: object) -> ParsedLabel:
     clauses = _clauses(norm)
     actions = tuple(parse_clause(c) for c in clauses) or (Action("unparsed", text=""),)
     canonical = ", ".join(_render(a) for a in actions)
-    return ParsedLabel(raw=raw, canonical=canonical, actions=actions, attributes=_attributes(actions))
+    return ParsedLabel(
+        raw=raw, canonical=canonical, actions=actions, attributes=_attributes(actions)
+    )
 
 
 def canonicalize(text: object) -> str:
@@ -324,14 +356,29 @@ def _attributes(actions: tuple[Action, ...]) -> dict[str, str]:
             put("target", a.landmark)
         elif a.kind == "move":
             put("direction", a.direction)
-            put("distance", f"{format_number(a.value or 0)} {_unit_word(a.value or 0, a.unit or 'feet')}")
+            put(
+                "distance",
+                f"{format_number(a.value or 0)} {_unit_word(a.value or 0, a.unit or 'feet')}",
+            )
         elif a.kind == "goto":
             put("traversal", a.mode)
             put("target", a.target)
         elif a.kind == "photo":
             put("image", "yes")
-        elif a.kind == "unparsed" and a.text in ("yes", "yeah", "yep", "correct", "affirmative", "no", "nope", "negative"):
-            put("confirmation", "yes" if a.text in ("yes", "yeah", "yep", "correct", "affirmative") else "no")
+        elif a.kind == "unparsed" and a.text in (
+            "yes",
+            "yeah",
+            "yep",
+            "correct",
+            "affirmative",
+            "no",
+            "nope",
+            "negative",
+        ):
+            put(
+                "confirmation",
+                "yes" if a.text in ("yes", "yeah", "yep", "correct", "affirmative") else "no",
+            )
     if "image" not in attrs and any(a.kind in ("turn", "face", "move", "goto") for a in actions):
         attrs["image"] = "no"
     return attrs
@@ -340,6 +387,11 @@ def _attributes(actions: tuple[Action, ...]) -> dict[str, str]:
 # ---------------------------------------------------------------- free-text answers
 
 _ANSWER_DIRECTIONS = ("left", "right", "forward", "back")
+_TRAVERSAL_ANSWERS = (
+    ("through", r"\b(?:through|thru|past|across)\b"),
+    ("into", r"\b(?:into|inside|in to|go in|enter)\b"),
+    ("to", r"\b(?:to|stop at|at it|up to|just outside|in front of)\b"),
+)
 
 
 def parse_answer(slot: str, text: object) -> str | None:
@@ -357,7 +409,12 @@ def parse_answer(slot: str, text: object) -> str | None:
     if slot == "direction":
         squashed = t.replace(" ", "")
         for word in re.split(r"\s+", t) + [squashed]:
-            word = {"backward": "back", "backwards": "back", "ahead": "forward", "forwards": "forward"}.get(word, word)
+            word = {
+                "backward": "back",
+                "backwards": "back",
+                "ahead": "forward",
+                "forwards": "forward",
+            }.get(word, word)
             if word in _ANSWER_DIRECTIONS:
                 return word
             if word in COMPASS and len(word) > 2 or word in ("ne", "nw", "se", "sw"):
@@ -373,8 +430,8 @@ def parse_answer(slot: str, text: object) -> str | None:
         unit = _unit(m.group(1)) if (m := re.search(_UNIT, t[found[2] :])) else "feet"
         return f"{format_number(value)} {_unit_word(value, unit)}"
     if slot == "traversal":
-        for mode in ("through", "into", "to"):
-            if re.search(rf"\b{mode}\b", t):
+        for mode, pattern in _TRAVERSAL_ANSWERS:
+            if re.search(pattern, t):
                 return mode
         return None
     if slot in ("image", "confirmation"):
