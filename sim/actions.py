@@ -1,0 +1,125 @@
+"""Executors of the grammar's primitive actions: one function per action kind, in one registry.
+
+Each executor takes the environment and an :class:`~asktoact.grounding.labels.Action` and
+returns an :class:`Outcome`; none raises for a motion that fails. ``goto`` answers
+``unsupported`` until grounded execution (places and path planning) replaces its entry in
+``Env.executors``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+from asktoact.grounding.labels import COMPASS_YAW_DEG, Action, normalize_place
+from asktoact.sim import constants as C
+from asktoact.sim.controller import Motion
+from asktoact.sim.world import heading_to, yaw_wrap_deg
+
+if TYPE_CHECKING:
+    from asktoact.sim.env import Env
+
+
+@dataclass
+class Outcome:
+    """What an executor reports: status, why, remaining error and any frames."""
+
+    status: str
+    reason: str = ""
+    error: float | None = None
+    frames: list[np.ndarray] = field(default_factory=list)
+
+
+def _from_motion(m: Motion, note: str = "") -> Outcome:
+    reason = "; ".join(r for r in (note, m.reason) if r)
+    return Outcome(m.status, reason, m.error)
+
+
+def execute_turn(env: Env, a: Action) -> Outcome:
+    """Turn by ``a.degrees``: left = counter-clockwise; no direction given turns left."""
+    degrees = float(a.degrees or 0.0)
+    ambiguous = not a.direction and degrees % 180.0 != 0.0  # 180 and 360 are the same either way
+    note = "direction not given: turned left" if ambiguous else ""
+    sign = -1.0 if a.direction == "right" else 1.0
+    return _from_motion(env.controller.turn(math.radians(sign * degrees)), note)
+
+
+def _turn_to(env: Env, yaw_deg: float, note: str = "") -> Outcome:
+    delta = yaw_wrap_deg(yaw_deg - env.pose["yaw_deg"])
+    out = _from_motion(env.controller.turn(math.radians(delta)), note)
+    out.error = yaw_wrap_deg(yaw_deg - env.pose["yaw_deg"])
+    return out
+
+
+def execute_face(env: Env, a: Action) -> Outcome:
+    """Turn to a compass heading, or towards a named place of the world (shortest way round)."""
+    if a.heading:
+        return _turn_to(env, COMPASS_YAW_DEG[a.heading])
+    key = normalize_place(a.landmark or "")
+    places = env.world.places()
+    if key not in places:
+        return Outcome(
+            "unsupported", f"no place or object called {a.landmark!r} in {env.world.name!r}"
+        )
+    x, y = places[key]
+    p = env.pose
+    return _turn_to(env, heading_to(p["x"], p["y"], x, y), f"facing {key} at ({x:.2f}, {y:.2f})")
+
+
+def execute_move(env: Env, a: Action) -> Outcome:
+    """Drive ``a.meters`` forward or back; left/right turn 90 degrees that way first."""
+    meters = float(a.meters or 0.0)
+    if a.direction in ("left", "right"):
+        turn = env.controller.turn(math.radians(90.0 if a.direction == "left" else -90.0))
+        if turn.status != "ok":
+            return _from_motion(turn, f"turning {a.direction} before the move")
+    sign = -1.0 if a.direction == "back" else 1.0
+    return _from_motion(env.controller.move(sign * meters))
+
+
+def execute_photo(env: Env, a: Action) -> Outcome:
+    """Render the front camera."""
+    if not env.renderer.available:
+        return Outcome("unsupported", env.renderer.error or "rendering unavailable")
+    frame = env.render(C.FRONT_CAMERA)
+    note = f"photo of {a.target} taken as pointed" if a.target else ""
+    return Outcome("ok", note, frames=[frame])
+
+
+def execute_stop(env: Env, a: Action) -> Outcome:
+    """Command zero velocity and let the base settle."""
+    env.controller.halt(0.1)
+    return Outcome("ok")
+
+
+def execute_cancel(env: Env, a: Action) -> Outcome:
+    """Nothing is running between actions, so cancelling just holds still."""
+    return Outcome("ok", "nothing to cancel")
+
+
+def execute_goto(env: Env, a: Action) -> Outcome:
+    """Not yet: going to a place needs places and path planning (grounded execution)."""
+    return Outcome(
+        "unsupported", f"goto ({a.mode} {a.target}) needs path planning, not available yet"
+    )
+
+
+def execute_unparsed(env: Env, a: Action) -> Outcome:
+    """Text the grammar could not read has no motion."""
+    return Outcome("unsupported", f"unparsed label text {a.text!r}")
+
+
+# One explicit registry: action kind -> executor.
+EXECUTORS: dict[str, Callable[[Env, Action], Outcome]] = {
+    "turn": execute_turn,
+    "face": execute_face,
+    "move": execute_move,
+    "photo": execute_photo,
+    "stop": execute_stop,
+    "cancel": execute_cancel,
+    "goto": execute_goto,
+    "unparsed": execute_unparsed,
+}

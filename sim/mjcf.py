@@ -1,0 +1,144 @@
+"""Generate a world's MJCF from its spec and the robot description in ``scenes/jackal.xml``.
+
+Walls, floors and objects become static geoms in the worldbody, named with the prefixes in
+``sim/constants.py``; the robot's body, defaults and actuators are copied in from the robot
+file; an overview camera is placed over the floor plan. Render settings (no multisampling, no
+shadows, small offscreen buffer) are written into ``<visual>`` because they are compile-time.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+
+from asktoact.sim import constants as C
+from asktoact.sim.world import WorldSpec
+
+
+@dataclass
+class MjcfOptions:
+    """Compile-time model options."""
+
+    timestep: float = 0.002  # s; implicitfast keeps the stiff velocity servos stable at this step
+    offscreen_width: int = 640  # the offscreen buffer must be at least the largest render size
+    offscreen_height: int = 480
+    offsamples: int = 0  # multisampling; 0 is several times faster on a CPU (EGL/llvmpipe)
+    shadows: bool = False  # shadow maps cost most of a CPU frame
+
+    def __post_init__(self) -> None:
+        if not 0 < self.timestep <= 0.02:
+            raise ValueError(f"timestep must be in (0, 0.02] s, got {self.timestep}")
+        if self.offscreen_width < 16 or self.offscreen_height < 16:
+            raise ValueError("offscreen buffer must be at least 16 x 16")
+        if self.offsamples < 0:
+            raise ValueError("offsamples must be >= 0")
+
+
+def _fmt(*values: float) -> str:
+    return " ".join(f"{v:.6g}" for v in values)
+
+
+def build_mjcf(spec: WorldSpec, options: MjcfOptions) -> str:
+    """The MJCF text of ``spec`` with the robot at the origin (reset moves it)."""
+    robot = ET.parse(C.ROBOT_XML).getroot()
+    root = ET.Element("mujoco", model=f"asktoact_{spec.name}")
+    ET.SubElement(root, "compiler", angle="radian", autolimits="true")
+    ET.SubElement(
+        root,
+        "option",
+        timestep=f"{options.timestep:g}",
+        integrator="implicitfast",
+        gravity="0 0 -9.81",
+    )
+    _visual(root, options)
+    for node in robot.findall("default"):
+        root.append(node)
+    asset = ET.SubElement(root, "asset")
+    ET.SubElement(
+        asset, "texture", name="grid", type="2d", builtin="checker", width="256", height="256",
+        rgb1=".32 .32 .34", rgb2=".28 .28 .30",
+    )  # fmt: skip
+    ET.SubElement(asset, "material", name="ground", texture="grid", texrepeat="8 8")
+    world = ET.SubElement(root, "worldbody")
+    _static_world(world, spec)
+    world.append(robot.find("worldbody/body"))
+    actuators = robot.find("actuator")
+    if actuators is not None:
+        root.append(actuators)
+    return ET.tostring(root, encoding="unicode")
+
+
+def _visual(root: ET.Element, options: MjcfOptions) -> None:
+    visual = ET.SubElement(root, "visual")
+    ET.SubElement(
+        visual, "global", offwidth=str(options.offscreen_width),
+        offheight=str(options.offscreen_height),
+    )  # fmt: skip
+    shadow = "2048" if options.shadows else "0"
+    ET.SubElement(visual, "quality", offsamples=str(options.offsamples), shadowsize=shadow)
+    ET.SubElement(
+        visual, "headlight", ambient="0.45 0.45 0.45", diffuse="0.45 0.45 0.45", specular="0 0 0"
+    )
+    ET.SubElement(visual, "map", znear="0.01", zfar="200")
+
+
+def _static_world(world: ET.Element, spec: WorldSpec) -> None:
+    x0, y0, x1, y1 = spec.bounds()
+    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    ET.SubElement(
+        world, "light", name=C.LIGHT_NAME, directional="true", pos=_fmt(cx, cy, 10),
+        dir="0.3 0.2 -1", diffuse="0.5 0.5 0.5", castshadow="false",
+    )  # fmt: skip
+    ET.SubElement(world, "camera", name=C.OVERVIEW_CAMERA, **_overview_camera(spec))
+    half = max(x1 - x0, y1 - y0)
+    ET.SubElement(
+        world, "geom", name=C.GROUND_GEOM, type="plane", pos=_fmt(cx, cy, -0.011),
+        size=_fmt(half, half, 0.1), material="ground", contype="0", conaffinity="0",
+    )  # fmt: skip
+    static = {"contype": "0", "conaffinity": "1", "group": str(C.GROUP_WORLD)}
+    for box in spec.boxes():
+        kind = box["kind"]
+        if kind not in ("floor", "wall"):
+            continue  # doorways are absences of wall (boxes() keeps them for logging)
+        attrs = dict(static)
+        if kind == "floor":
+            attrs.update(contype="0", conaffinity="0")
+        name = C.FLOOR_PREFIX if kind == "floor" else C.WALL_PREFIX
+        ET.SubElement(
+            world, "geom", name=name + box["name"], type="box", pos=_fmt(*box["center"]),
+            size=_fmt(*box["half_size"]), rgba=_fmt(*box["rgba"]), **attrs,
+        )  # fmt: skip
+    for room in spec.rooms:  # ceilings: seen by the robot's cameras, hidden for the overview
+        cx_r, cy_r = room.center
+        ET.SubElement(
+            world, "geom", name=C.CEILING_PREFIX + room.name, type="box",
+            pos=_fmt(cx_r, cy_r, spec.wall_height + 0.01),
+            size=_fmt((room.x1 - room.x0) / 2, (room.y1 - room.y0) / 2, 0.01),
+            rgba="0.93 0.93 0.9 1", contype="0", conaffinity="0", group=str(C.GROUP_CEILING),
+        )  # fmt: skip
+    for obj in spec.objects:
+        attrs = dict(static)
+        if not obj.collide:
+            attrs.update(conaffinity="0")
+        if obj.shape in ("cylinder", "capsule"):
+            size = _fmt(obj.size[0], obj.size[1])
+        else:
+            size = _fmt(*obj.size)
+        ET.SubElement(
+            world, "geom", name=C.OBJECT_PREFIX + obj.name, type=obj.shape,
+            pos=_fmt(obj.x, obj.y, obj.center_z), euler=_fmt(0, 0, math.radians(obj.yaw_deg)),
+            size=size, rgba=_fmt(*obj.rgba), **attrs,
+        )  # fmt: skip
+
+
+def _overview_camera(spec: WorldSpec, fovy_deg: float = 50.0, aspect: float = 4 / 3) -> dict:
+    """A camera straight above the floor plan's centre, north up, high enough to see it all."""
+    x0, y0, x1, y1 = spec.bounds()
+    tan = math.tan(math.radians(fovy_deg) / 2)
+    height = 1.08 * max((y1 - y0) / 2 / tan, (x1 - x0) / 2 / (tan * aspect)) + spec.wall_height
+    return {
+        "pos": _fmt((x0 + x1) / 2, (y0 + y1) / 2, height),
+        "xyaxes": "1 0 0 0 1 0",
+        "fovy": f"{fovy_deg:g}",
+    }
