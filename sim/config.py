@@ -31,8 +31,8 @@ class SimConfig:
     # tolerances and timeouts
     move_tolerance_m: float = 0.05  # a move ending farther than this from its goal is not "ok"
     turn_tolerance_deg: float = 2.0  # a turn ending farther than this from its goal is not "ok"
-    settle_m: float = 0.001  # a move stops early once this close (and nearly still)
-    settle_deg: float = 0.05  # a turn stops early once this close (and nearly still)
+    settle_m: float = 0.0005  # a move stops early once this close (and nearly still)
+    settle_deg: float = 0.02  # a turn stops early once this close (and nearly still)
     timeout_factor: float = 2.0  # timeout = timeout_margin_s + timeout_factor * nominal time
     timeout_margin_s: float = 2.0
     stall_seconds: float = 0.15  # in contact and not progressing this long -> "blocked"

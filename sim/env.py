@@ -24,7 +24,8 @@ from asktoact.sim.controller import BaseController, yaw_deg_wrapped
 from asktoact.sim.mjcf import MjcfOptions, build_mjcf
 from asktoact.sim.render import FrameRenderer
 from asktoact.sim.results import ActionResult, ExecResult, overall_status
-from asktoact.sim.world import WorldSpec, load_world
+from asktoact.sim.world import WorldSpec
+from asktoact.sim.worldspec import load_world
 
 from asktoact.errors import AskToActError
 
@@ -70,7 +71,10 @@ class Env:
             shadows=config.shadows,
         )
         self.mjcf = build_mjcf(spec, options)
-        self.model = mujoco.MjModel.from_xml_string(self.mjcf)
+        try:
+            self.model = mujoco.MjModel.from_xml_string(self.mjcf)
+        except ValueError as exc:  # a spec that yields invalid MJCF is a spec error
+            raise AskToActError(f"world {spec.name!r} does not compile: {exc}") from None
         self.data = mujoco.MjData(self.model)
         self.controller = BaseController(self.model, self.data, config)
         self.controller.on_tick = self._sample

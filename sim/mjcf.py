@@ -78,7 +78,7 @@ def _visual(root: ET.Element, options: MjcfOptions) -> None:
     shadow = "2048" if options.shadows else "0"
     ET.SubElement(visual, "quality", offsamples=str(options.offsamples), shadowsize=shadow)
     ET.SubElement(
-        visual, "headlight", ambient="0.45 0.45 0.45", diffuse="0.45 0.45 0.45", specular="0 0 0"
+        visual, "headlight", ambient="0.35 0.35 0.35", diffuse="0.35 0.35 0.35", specular="0 0 0"
     )
     ET.SubElement(visual, "map", znear="0.01", zfar="200")
 
@@ -88,7 +88,7 @@ def _static_world(world: ET.Element, spec: WorldSpec) -> None:
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
     ET.SubElement(
         world, "light", name=C.LIGHT_NAME, directional="true", pos=_fmt(cx, cy, 10),
-        dir="0.3 0.2 -1", diffuse="0.5 0.5 0.5", castshadow="false",
+        dir="0.3 0.2 -1", diffuse="0.4 0.4 0.4", castshadow="false",
     )  # fmt: skip
     ET.SubElement(world, "camera", name=C.OVERVIEW_CAMERA, **_overview_camera(spec))
     half = max(x1 - x0, y1 - y0)
@@ -132,13 +132,13 @@ def _static_world(world: ET.Element, spec: WorldSpec) -> None:
         )  # fmt: skip
 
 
-def _overview_camera(spec: WorldSpec, fovy_deg: float = 50.0, aspect: float = 4 / 3) -> dict:
-    """A camera straight above the floor plan's centre, north up, high enough to see it all."""
+def _overview_camera(spec: WorldSpec, aspect: float = 4 / 3) -> dict:
+    """An orthographic camera straight above the floor plan, north up, framing all of it."""
     x0, y0, x1, y1 = spec.bounds()
-    tan = math.tan(math.radians(fovy_deg) / 2)
-    height = 1.08 * max((y1 - y0) / 2 / tan, (x1 - x0) / 2 / (tan * aspect)) + spec.wall_height
+    extent = 1.06 * max(y1 - y0, (x1 - x0) / aspect)  # orthographic fovy is a height in metres
     return {
-        "pos": _fmt((x0 + x1) / 2, (y0 + y1) / 2, height),
+        "pos": _fmt((x0 + x1) / 2, (y0 + y1) / 2, spec.wall_height + 20.0),
         "xyaxes": "1 0 0 0 1 0",
-        "fovy": f"{fovy_deg:g}",
+        "projection": "orthographic",
+        "fovy": f"{extent:.4g}",
     }
