@@ -120,7 +120,7 @@ def normalize_place(name: str) -> str:
 
 _NUM = NUMBER_WORD_PATTERN
 _DIR_LR = r"(left|right)"
-_UNIT = r"(feet|foot|ft|'|inches|inch|in|meters|meter|metres|metre|m)\b"
+_UNIT = r"((?:feet|foot|ft|inches|inch|in|meters|meter|metres|metre|m)\b|')"
 _RE_TURN = re.compile(
     rf"^(?:turn|rotate|spin)(?:\s+(?:around|round))?(?:\s+to\s+(?:the|your)\s+)?\s*"
     rf"(?:{_DIR_LR}\s*)?(?:(?P<num>{_NUM})\s*(?:degrees?|deg|°)?)?\s*(?:to\s+(?:the|your)\s+)?"

@@ -1,0 +1,86 @@
+"""The embedded generator: deterministic, sized, leakage-free, inside the grammar's label space."""
+
+from __future__ import annotations
+
+import random
+import time
+from collections import Counter
+
+import pytest
+from asktoact.grounding import embedded as E
+from asktoact.grounding import embedded_vocab as V
+from asktoact.grounding.data import ROW_FIELDS, load_splits
+from asktoact.grounding.labels import canonicalize, extract_attributes, parse_answer, parse_label
+
+
+@pytest.fixture(scope="module")
+def splits():
+    return E.build_embedded(seed=42)
+
+
+def _rows(splits):
+    return [r for k in ("train", "validation", "test") for r in splits[k]]
+
+
+def test_same_seed_same_rows_other_seed_other_rows(splits):
+    assert E.build_embedded(seed=42) == splits
+    assert E.build_embedded(seed=7) != splits
+
+
+def test_fast_enough_for_the_demo():
+    start = time.perf_counter()
+    E.build_embedded(seed=3)
+    assert time.perf_counter() - start < 2.0
+
+
+def test_sizes_schema_and_grouped_split(splits):
+    rows = _rows(splits)
+    assert 3000 <= len(rows) <= 5000
+    assert all(set(r) == set(ROW_FIELDS) for r in rows)
+    assert len({r["id"] for r in rows}) == len(rows)
+    assert 0.78 <= len(splits["train"]) / len(rows) <= 0.82
+    names = [{r["file_name"] for r in splits[k]} for k in ("train", "validation", "test")]
+    assert not (names[0] & names[1] or names[0] & names[2] or names[1] & names[2])
+    shared = Counter(r["file_name"] for r in rows)
+    assert max(shared.values()) > 1 and all(n.startswith("emb/frame") for n in shared)
+    assert load_splits("embedded") == splits
+
+
+def test_labels_are_canonical_structured_and_use_world_places(splits):
+    places = set(V.PLACES)
+    for label in {r["label"] for r in _rows(splits)}:
+        parsed = parse_label(label)
+        assert parsed.structured and canonicalize(label) == label
+        for a in parsed.actions:
+            assert a.kind != "goto" or a.target in places, label
+
+
+def test_underspecified_share_and_wizard_rows(splits):
+    rows = _rows(splits)
+    vague = [r for r in rows if r["relation"] == E.RELATION_DEFAULT]
+    asked = [r for r in rows if r["wizard_asked"]]
+    assert 0.15 <= (len(vague) + len(asked)) / len(rows) <= 0.3
+    assert 0.03 <= len(asked) / len(rows) <= 0.12
+    for r in asked:
+        assert r["wizard_question"] and r["first_command"] and r["commander_answer"]
+        assert r["instruction"].startswith(r["first_command"])
+    assert all(not r["wizard_question"] for r in rows if not r["wizard_asked"])
+    assert "<pause>" not in " ".join(r["instruction"] for r in rows)
+    assert "<pause>" in " ".join(r["instruction_raw"] for r in rows)
+
+
+def test_generated_answers_carry_the_gold_slot_value():
+    rng = random.Random(0)
+    for _ in range(400):
+        for kind in E.VAGUE_WEIGHTS:
+            clause = E.CLAUSES[kind](rng, True)
+            if clause.slot and clause.slot != "target":
+                gold = extract_attributes(clause.label).get(clause.slot)
+                assert parse_answer(clause.slot, clause.answer) == gold, clause
+
+
+def test_config_validation():
+    with pytest.raises(ValueError):
+        E.EmbeddedConfig(underspecified_share=1.5)
+    with pytest.raises(ValueError):
+        E.EmbeddedConfig(rows=3)
