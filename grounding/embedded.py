@@ -350,7 +350,7 @@ def embedded_stats(splits: dict[str, list[dict]], *, seed: int = 42) -> dict:
     asked = sum(r["wizard_asked"] for r in rows)
     vague = sum(r["relation"] == RELATION_DEFAULT for r in rows)
     return {
-        "source": SOURCE, "translation_pairs": len(rows), "usable_rows": len(rows),
+        "source": SOURCE, "translation_pairs": len(rows), "image_aligned_rows": len(rows), "usable_rows": len(rows),
         "labels": len(labels), "singleton_labels": sum(1 for n in labels.values() if n == 1),
         "structured_share": 1.0, "wizard_asked": asked,
         "wizard_asked_share": round(asked / len(rows), 4) if rows else 0.0,

@@ -195,11 +195,12 @@ def trial_rows(trial: str, utterances: list[Utterance], frames: dict[str, str], 
         instruction_raw = " ".join(u.text for u in commands).strip()
         command_id = _base_id(max((a for a, _ in ants), key=lambda u: u.order).uid)
         frame = frames.get(command_id)
-        if not instruction_raw or not clean_text(instruction_raw):
-            counts["no_instruction"] += 1
-            continue
         if frame is None:
             counts["no_image"] += 1
+            continue
+        counts["image_aligned"] += 1
+        if not instruction_raw or not clean_text(instruction_raw):
+            counts["no_instruction"] += 1
             continue
         label_raw = " ".join(p.strip() for p in _label_parts(head, followers)).strip()
         row = {
@@ -300,6 +301,7 @@ def dataset_stats(rows: list[dict], splits: dict[str, list[dict]], counts: Count
     return {
         "source": "scout",
         "translation_pairs": counts["translation_pairs"],
+        "image_aligned_rows": counts["image_aligned"],
         "usable_rows": len(rows),
         "labels": len(labels),
         "singleton_labels": sum(1 for n in labels.values() if n == 1),
@@ -341,7 +343,8 @@ def format_table(stats: dict) -> str:
     """Stats as a two-column table in the form of the paper's Table I."""
     s = stats.get("splits", {})
     rows = [
-        ("Command-label-image rows", f"{stats.get('translation_pairs', 0):,}"),
+        ("DM->RN translation pairs", f"{stats.get('translation_pairs', 0):,}"),
+        ("Command-label-image rows", f"{stats.get('image_aligned_rows', 0):,}"),
         ("Usable examples", f"{stats.get('usable_rows', 0):,}"),
         ("Grounded action labels", f"{stats.get('labels', 0):,}"),
         ("Split strategy", f"Grouped by {str(stats.get('group_by', 'file_name')).replace('_', ' ')}"),
