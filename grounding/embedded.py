@@ -120,7 +120,7 @@ def quick_turn_clause(rng: random.Random, vague: bool) -> Clause:
                            "face the opposite direction", "check behind you"])  # fmt: skip
         if rng.random() < 0.5:
             return Clause("turn 180 degrees, send image", text, "image",
-                          rng.choice(["yes please", "yes send one", "sure, a picture"]))  # fmt: skip
+                          rng.choice(["yes please", "yes send one", "sure"]))  # fmt: skip
         return Clause("turn 180 degrees", text, "image", rng.choice(["no", "no just turn"]))
     if rng.random() < 0.5:
         d = rng.choice(["left", "right"])
@@ -182,7 +182,7 @@ def goto_clause(rng: random.Random, vague: bool) -> Clause:
                 return Clause("move through doorway ahead", text, "target",
                               rng.choice(["the one in front of you", "the one ahead"]))  # fmt: skip
             return Clause(f"move through {room} - hall doorway", text, "target",
-                          rng.choice([f"the {room} door", f"the doorway to the {room}"]))  # fmt: skip
+                          rng.choice([f"the {room} door", f"the {room} doorway"]))  # fmt: skip
         mode = rng.choice(["through", "to"])
         text = rng.choice([f"head over to the {room} doorway", f"go to the {room} door",
                            f"make your way to the {room} doorway"])  # fmt: skip
@@ -299,7 +299,8 @@ def make_row(rng: random.Random, config: EmbeddedConfig, index: int) -> dict:
         answer = open_slot.answer if rng.random() < 0.8 else f"um {open_slot.answer}"
         raw = f"{first_raw} {answer}"
         row.update(wizard_asked=True, wizard_question=rng.choice(V.QUESTIONS[open_slot.slot]),
-                   first_command=clean_text(first_raw), commander_answer=clean_text(answer))  # fmt: skip
+                   first_command=clean_text(first_raw),
+                   commander_answer=clean_text(answer))  # fmt: skip
     else:
         raw = first_raw
         if open_slot is not None:
@@ -350,7 +351,8 @@ def embedded_stats(splits: dict[str, list[dict]], *, seed: int = 42) -> dict:
     asked = sum(r["wizard_asked"] for r in rows)
     vague = sum(r["relation"] == RELATION_DEFAULT for r in rows)
     return {
-        "source": SOURCE, "translation_pairs": len(rows), "image_aligned_rows": len(rows), "usable_rows": len(rows),
+        "source": SOURCE, "translation_pairs": len(rows), "image_aligned_rows": len(rows),
+        "usable_rows": len(rows),
         "labels": len(labels), "singleton_labels": sum(1 for n in labels.values() if n == 1),
         "structured_share": 1.0, "wizard_asked": asked,
         "wizard_asked_share": round(asked / len(rows), 4) if rows else 0.0,

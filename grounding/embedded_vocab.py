@@ -32,7 +32,9 @@ DOORWAY_ROOMS = (
 """Rooms with a doorway to the hall, named "<room> - hall doorway"."""
 DOORWAYS = {f"{room} - hall doorway": room for room in DOORWAY_ROOMS}
 OBJECTS = {
-    "bucket with rope": ["the orange bucket", "the bucket with the rope", "the orange bucket with rope"],
+    "bucket with rope": [
+        "the orange bucket", "the bucket with the rope", "the orange bucket with rope",
+    ],
     "shovel": ["the shovel"],
     "ladder": ["the ladder"],
     "conference table": ["the conference table", "the big table"],

@@ -1,4 +1,4 @@
-"""The SCOUT action-label grammar: raw robot-navigator text <-> structured actions <-> canonical label.
+"""The SCOUT action-label grammar: raw navigator text <-> structured actions <-> canonical label.
 
 A SCOUT DM->RN instruction ("turn right 90,", "Turn right 90 degrees.", "send image",
 "move into Conf room", "move to the wall ahead, turn to face south, image") parses into a
@@ -128,8 +128,10 @@ _RE_TURN = re.compile(
 )
 _RE_FACE = re.compile(r"^(?:turn\s+(?:to\s+)?)?(?:to\s+)?face\s+(?:the\s+)?(?P<what>.+)$")
 _RE_MOVE = re.compile(
-    rf"^(?:move|go|drive)?\s*(?P<dir>forward|forwards|ahead|straight|back|backward|backwards|left|right)?"
-    rf"\s*(?:about|approximately|roughly|around|approx)?\s*(?P<num>{_NUM})\s*(?P<unit>{_UNIT})?\s*(?P<dir2>forward|forwards|back|backward|backwards)?$"
+    r"^(?:move|go|drive)?\s*"
+    r"(?P<dir>forward|forwards|ahead|straight|back|backward|backwards|left|right)?"
+    rf"\s*(?:about|approximately|roughly|around|approx)?\s*(?P<num>{_NUM})\s*(?P<unit>{_UNIT})?"
+    r"\s*(?P<dir2>forward|forwards|back|backward|backwards)?$"
 )
 _RE_BACKUP = re.compile(rf"^back\s*up\s*(?P<num>{_NUM})?\s*(?P<unit>{_UNIT})?$")
 _RE_GOTO = re.compile(
@@ -138,7 +140,8 @@ _RE_GOTO = re.compile(
     r"\s*(?P<target>.*)$"
 )
 _PHOTO = re.compile(
-    r"^(?:(?:send|take|snap)\s+(?:an?\s+)?)?(?:image|photo|picture|pic|photograph)s?(?:\s+of\s+(?P<of>.+))?$"
+    r"^(?:(?:send|take|snap)\s+(?:an?\s+)?)?(?:image|photo|picture|pic|photograph)s?"
+    r"(?:\s+of\s+(?P<of>.+))?$"
 )
 
 
@@ -330,7 +333,8 @@ def _render(a: Action) -> str:
     if a.kind == "face":
         return f"turn to face {a.heading or a.landmark}"
     if a.kind == "move":
-        return f"move {a.direction} {format_number(a.value or 0)} {_unit_word(a.value or 0, a.unit or 'feet')}"
+        value = a.value or 0
+        return f"move {a.direction} {format_number(value)} {_unit_word(value, a.unit or 'feet')}"
     if a.kind == "goto":
         return f"move {a.mode} {a.target}"
     if a.kind == "photo":

@@ -166,58 +166,80 @@ def _commander_of(trial: str) -> tuple[str, int | None]:
     return commander, int(m.group(1)) if m else None
 
 
-def trial_rows(trial: str, utterances: list[Utterance], frames: dict[str, str], counts: Counter):
-    """SCOUT++-style rows of one trial (see the module docstring)."""
-    by_id = {u.uid: u for u in utterances}
-    followers = {
-        u.rel.rstrip("*"): u
-        for u in utterances
-        if u.stream == "DM->RN" and u.relation == "continue"
+@dataclass(frozen=True)
+class TrialIndex:
+    """Look-ups over one trial's utterances that every translation row needs."""
+
+    trial: str
+    by_id: dict[str, Utterance]
+    followers: dict[str, Utterance]  # DM->RN "continue" rows by the id they extend
+    by_tu: dict[str, list[Utterance]]
+    frames: dict[str, str]
+
+    @classmethod
+    def build(cls, trial: str, utterances: list[Utterance], frames: dict[str, str]) -> TrialIndex:
+        """Index ``utterances`` of ``trial`` with its iSCOUT ``frames``."""
+        by_tu: dict[str, list[Utterance]] = {}
+        for u in utterances:
+            by_tu.setdefault(u.tu, []).append(u)
+        followers = {
+            u.rel.rstrip("*"): u
+            for u in utterances
+            if u.stream == "DM->RN" and u.relation == "continue"
+        }
+        return cls(trial, {u.uid: u for u in utterances}, followers, by_tu, frames)
+
+
+def translation_row(ix: TrialIndex, head: Utterance, counts: Counter) -> dict | None:
+    """The row of one ``translation-r-*`` DM->RN utterance, or None (reason counted)."""
+    ants = [(ix.by_id[a], star) for a, star in _antecedents(head.rel) if a in ix.by_id]
+    if not ants:
+        counts["no_antecedent"] += 1
+        return None
+    chain: dict[str, Utterance] = {}
+    for ant, star in ants:
+        chain.update((u.uid, u) for u in _chain(ant, ix.by_id, follow=star))
+    ordered = sorted(chain.values(), key=lambda u: u.order)
+    instruction_raw = " ".join(u.text for u in ordered if u.stream == "CMD").strip()
+    frame = ix.frames.get(_base_id(max((a for a, _ in ants), key=lambda u: u.order).uid))
+    if frame is None:
+        counts["no_image"] += 1
+        return None
+    counts["image_aligned"] += 1
+    if not clean_text(instruction_raw):
+        counts["no_instruction"] += 1
+        return None
+    label_raw = " ".join(p.strip() for p in _label_parts(head, ix.followers)).strip()
+    commander, experiment = _commander_of(ix.trial)
+    row = {
+        "id": f"{ix.trial}:{head.uid}",
+        "instruction": clean_text(instruction_raw),
+        "instruction_raw": instruction_raw,
+        "label": parse_label(label_raw).canonical,
+        "label_raw": label_raw,
+        "file_name": f"{ix.trial}/{frame}.jpg",
+        "trial": ix.trial,
+        "commander": commander,
+        "experiment": experiment,
+        "relation": head.relation,
     }
-    by_tu: dict[str, list[Utterance]] = {}
-    for u in utterances:
-        by_tu.setdefault(u.tu, []).append(u)
-    commander, experiment = _commander_of(trial)
+    unit = [u for u in ix.by_tu.get(head.tu, ()) if u.order < head.order]
+    row.update(_wizard_fields(unit if head.tu.lower() != "none" else ordered))
+    return row
+
+
+def trial_rows(
+    trial: str, utterances: list[Utterance], frames: dict[str, str], counts: Counter
+) -> list[dict]:
+    """SCOUT++-style rows of one trial (see the module docstring)."""
+    ix = TrialIndex.build(trial, utterances, frames)
     rows = []
     for head in utterances:
-        if head.stream != "DM->RN" or not head.relation.startswith("translation-r"):
-            continue
-        counts["translation_pairs"] += 1
-        ants = [(by_id[a], star) for a, star in _antecedents(head.rel) if a in by_id]
-        if not ants:
-            counts["no_antecedent"] += 1
-            continue
-        chain: dict[str, Utterance] = {}
-        for ant, star in ants:
-            chain.update((u.uid, u) for u in _chain(ant, by_id, follow=star))
-        ordered = sorted(chain.values(), key=lambda u: u.order)
-        commands = [u for u in ordered if u.stream == "CMD"]
-        instruction_raw = " ".join(u.text for u in commands).strip()
-        command_id = _base_id(max((a for a, _ in ants), key=lambda u: u.order).uid)
-        frame = frames.get(command_id)
-        if frame is None:
-            counts["no_image"] += 1
-            continue
-        counts["image_aligned"] += 1
-        if not instruction_raw or not clean_text(instruction_raw):
-            counts["no_instruction"] += 1
-            continue
-        label_raw = " ".join(p.strip() for p in _label_parts(head, followers)).strip()
-        row = {
-            "id": f"{trial}:{head.uid}",
-            "instruction": clean_text(instruction_raw),
-            "instruction_raw": instruction_raw,
-            "label": parse_label(label_raw).canonical,
-            "label_raw": label_raw,
-            "file_name": f"{trial}/{frame}.jpg",
-            "trial": trial,
-            "commander": commander,
-            "experiment": experiment,
-            "relation": head.relation,
-        }
-        unit = [u for u in by_tu.get(head.tu, ()) if u.order < head.order]
-        row.update(_wizard_fields(unit if head.tu.lower() != "none" else ordered))
-        rows.append(row)
+        if head.stream == "DM->RN" and head.relation.startswith("translation-r"):
+            counts["translation_pairs"] += 1
+            row = translation_row(ix, head, counts)
+            if row is not None:
+                rows.append(row)
     return rows
 
 
@@ -342,12 +364,13 @@ def build_dataset(
 def format_table(stats: dict) -> str:
     """Stats as a two-column table in the form of the paper's Table I."""
     s = stats.get("splits", {})
+    group = str(stats.get("group_by", "file_name")).replace("_", " ")
     rows = [
         ("DM->RN translation pairs", f"{stats.get('translation_pairs', 0):,}"),
         ("Command-label-image rows", f"{stats.get('image_aligned_rows', 0):,}"),
         ("Usable examples", f"{stats.get('usable_rows', 0):,}"),
         ("Grounded action labels", f"{stats.get('labels', 0):,}"),
-        ("Split strategy", f"Grouped by {str(stats.get('group_by', 'file_name')).replace('_', ' ')}"),
+        ("Split strategy", f"Grouped by {group}"),
         ("Train / validation / test",
          " / ".join(f"{s.get(k, 0):,}" for k in ("train", "validation", "test"))),
         ("Random seed", str(stats.get("seed", ""))),

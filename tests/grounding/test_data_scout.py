@@ -56,7 +56,8 @@ def tiny_corpus(tmp_path: Path) -> Path:
 
 def test_chain_rows_and_filters_on_a_tiny_corpus(tiny_corpus):
     splits, stats = build_dataset(tiny_corpus, progress=False)
-    rows = {r["id"].split(":")[1]: r for r in splits["train"] + splits["validation"] + splits["test"]
+    every = splits["train"] + splits["validation"] + splits["test"]
+    rows = {r["id"].split(":")[1]: r for r in every
             if r["trial"] == "p9.01_main1"}  # fmt: skip
     assert set(rows) == {"7A", "9"}  # "3" has no image before it, "1" no antecedent
     chain = rows["7A"]

@@ -94,7 +94,8 @@ def test_parsing_never_raises(value):
 
 
 WORDS = ["turn", "move", "left", "right", "90", "forward", "feet", "face", "north", "image",
-         "into", "through", "the", "kitchen", ",", "then", "and", "degrees", "ninety", "back"]  # fmt: skip
+         "into", "through", "the", "kitchen", ",", "then", "and", "degrees", "ninety",
+         "back"]  # fmt: skip
 
 
 @settings(max_examples=300, deadline=None)
