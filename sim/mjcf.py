@@ -54,12 +54,6 @@ def build_mjcf(spec: WorldSpec, options: MjcfOptions) -> str:
     _visual(root, options)
     for node in robot.findall("default"):
         root.append(node)
-    asset = ET.SubElement(root, "asset")
-    ET.SubElement(
-        asset, "texture", name="grid", type="2d", builtin="checker", width="256", height="256",
-        rgb1=".32 .32 .34", rgb2=".28 .28 .30",
-    )  # fmt: skip
-    ET.SubElement(asset, "material", name="ground", texture="grid", texrepeat="8 8")
     world = ET.SubElement(root, "worldbody")
     _static_world(world, spec)
     world.append(robot.find("worldbody/body"))
@@ -81,6 +75,7 @@ def _visual(root: ET.Element, options: MjcfOptions) -> None:
         visual, "headlight", ambient="0.35 0.35 0.35", diffuse="0.35 0.35 0.35", specular="0 0 0"
     )
     ET.SubElement(visual, "map", znear="0.01", zfar="200")
+    # no textures and no skybox: textured fills are the next-largest CPU render cost
 
 
 def _static_world(world: ET.Element, spec: WorldSpec) -> None:
@@ -94,7 +89,7 @@ def _static_world(world: ET.Element, spec: WorldSpec) -> None:
     half = max(x1 - x0, y1 - y0)
     ET.SubElement(
         world, "geom", name=C.GROUND_GEOM, type="plane", pos=_fmt(cx, cy, -0.011),
-        size=_fmt(half, half, 0.1), material="ground", contype="0", conaffinity="0",
+        size=_fmt(half, half, 0.1), rgba="0.3 0.3 0.32 1", contype="0", conaffinity="0",
     )  # fmt: skip
     static = {"contype": "0", "conaffinity": "1", "group": str(C.GROUP_WORLD)}
     for box in spec.boxes():

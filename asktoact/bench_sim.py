@@ -1,0 +1,175 @@
+"""Simulation speed: steps/s and real-time factor of actions, render fps, end-pose errors.
+
+For every world: the controller's steps/s and real-time factor while executing a 90-degree
+turn and a 3 m move, front-camera render fps at 160x120, 320x240 and 640x480, each printed
+beside the raw ``mj_step`` rate of the same model (the ceiling), and the end-pose errors of
+turns of 10, 45, 90, 180, 360 degrees and moves of 1, 3, 10 feet.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import statistics
+import time
+
+SIZES = ((160, 120), (320, 240), (640, 480))
+TURNS_DEG = (10, 45, 90, 180, 360)
+MOVES_FT = (1, 3, 10)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``ask-to-act bench sim``."""
+    parser.add_argument("--world", action="append", help="world(s) to measure (default: all)")
+    parser.add_argument("--repeats", type=int, default=5, help="runs per action (median is shown)")
+    parser.add_argument("--frames", type=int, default=60, help="frames per render size")
+    parser.add_argument(
+        "--raw-steps", type=int, default=50000, help="mj_step calls for the ceiling"
+    )
+    parser.add_argument(
+        "--render-defaults", action="store_true",
+        help="also render with MuJoCo's default quality (4x multisampling, shadows) for comparison",
+    )  # fmt: skip
+    parser.add_argument("--no-render", action="store_true", help="skip the render measurements")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def raw_step_rate(env, steps: int) -> float:
+    """mj_step calls per wall second with the robot driving (no Python in the loop)."""
+    import mujoco
+
+    env.reset(seed=0)
+    c = env.controller
+    env.data.ctrl[[c.ux, c.uy, c.uyaw]] = (0.0, 0.0, 0.5)  # spin in place: never hits a wall
+    t0 = time.perf_counter()
+    mujoco.mj_step(env.model, env.data, nstep=steps)
+    return steps / (time.perf_counter() - t0)
+
+
+def action_rate(env, label: str, pose: dict, repeats: int) -> dict:
+    """Median steps/s and real-time factor of executing ``label`` from ``pose``."""
+    walls, sims, status = [], [], None
+    for _ in range(repeats):
+        env.reset(options={"pose": pose})
+        r = env.execute(label)
+        walls.append(r.wall_seconds)
+        sims.append(r.sim_seconds)
+        status = r.status
+    wall, sim = statistics.median(walls), statistics.median(sims)
+    steps = sim / env.config.timestep
+    return {"label": label, "status": status, "sim_seconds": round(sim, 3),
+            "wall_seconds": round(wall, 5), "steps_per_s": round(steps / wall),
+            "real_time_factor": round(sim / wall, 1)}  # fmt: skip
+
+
+def render_fps(world: str, width: int, height: int, frames: int, **quality) -> dict:
+    """Front-camera frames per second at one size (one reused renderer)."""
+    from asktoact.sim import SimConfig, make_env
+
+    env = make_env(world, SimConfig(width=width, height=height, **quality))
+    try:
+        if not env.renderer.available:
+            return {"size": f"{width}x{height}", "fps": None, "error": env.renderer.error}
+        env.render("front")  # warm-up: context and texture upload
+        t0 = time.perf_counter()
+        for _ in range(frames):
+            env.render("front")
+        fps = frames / (time.perf_counter() - t0)
+    finally:
+        env.close()
+    return {"size": f"{width}x{height}", "fps": round(fps, 1), **quality}
+
+
+def pose_errors(env) -> list[dict]:
+    """End-pose errors of the issue's turns and moves (from the world's default start)."""
+    from asktoact.sim.world import yaw_wrap_deg
+
+    rows = []
+    for deg in TURNS_DEG:
+        for direction, sign in (("left", 1), ("right", -1)):
+            env.reset(seed=0)
+            start = env.pose
+            r = env.execute(f"turn {direction} {deg} degrees")
+            err = yaw_wrap_deg(start["yaw_deg"] + sign * deg - r.end_pose["yaw_deg"])
+            rows.append({"label": r.label, "status": r.status, "error_deg": round(err, 4),
+                         "sim_seconds": round(r.sim_seconds, 2)})  # fmt: skip
+    for feet in MOVES_FT:
+        env.reset(seed=0)
+        start = env.pose
+        r = env.execute(f"move forward {feet} feet")
+        yaw = math.radians(start["yaw_deg"])
+        dx, dy = r.end_pose["x"] - start["x"], r.end_pose["y"] - start["y"]
+        along = dx * math.cos(yaw) + dy * math.sin(yaw)
+        lateral = -dx * math.sin(yaw) + dy * math.cos(yaw)
+        rows.append({"label": r.label, "status": r.status,
+                     "error_m": round(feet * 0.3048 - along, 5), "lateral_m": round(lateral, 5),
+                     "sim_seconds": round(r.sim_seconds, 2)})  # fmt: skip
+    return rows
+
+
+def measure_world(world: str, args: argparse.Namespace) -> dict:
+    """Every measurement for one world."""
+    from asktoact.sim import SimConfig, make_env
+
+    env = make_env(world, SimConfig(render=False))
+    start = env.world.start(env.world.default_start)
+    pose = {"x": start.x, "y": start.y, "yaw_deg": start.yaw_deg}
+    out = {"world": world, "raw_mj_step_per_s": round(raw_step_rate(env, args.raw_steps))}
+    out["actions"] = [action_rate(env, "turn left 90 degrees", pose, args.repeats)]
+    if world == "train":  # the alley's start faces 18 m of open floor
+        out["actions"].append(action_rate(env, "move forward 3 meters", pose, args.repeats))
+    else:  # the house: along the kitchen hallway, from its west end, facing east
+        hall = env.world.start("kitchen hallway")
+        hall_pose = {"x": hall.x, "y": hall.y, "yaw_deg": hall.yaw_deg}
+        out["actions"].append(action_rate(env, "move forward 3 meters", hall_pose, args.repeats))
+    env.close()
+    if not args.no_render:
+        out["render"] = [render_fps(world, w, h, args.frames) for w, h in SIZES]
+        if args.render_defaults:
+            out["render"] += [
+                render_fps(world, 320, 240, max(5, args.frames // 6), offsamples=4, shadows=True)
+            ]
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    """Measure and print."""
+    from asktoact.sim import WORLDS, SimConfig, make_env
+
+    worlds = args.world or sorted(WORLDS)
+    cfg = SimConfig()
+    header = {"mujoco_gl": os.environ.get("MUJOCO_GL"), "timestep": cfg.timestep,
+              "control_dt": cfg.control_dt, "offsamples": cfg.offsamples, "shadows": cfg.shadows,
+              "cpu_count": os.cpu_count()}  # fmt: skip
+    results = [measure_world(w, args) for w in worlds]
+    alley = make_env("train", SimConfig(render=False))
+    errors = pose_errors(alley)
+    alley.close()
+    if args.json:
+        print(json.dumps({"settings": header, "worlds": results, "pose_errors": errors}, indent=2))
+        return 0
+    print("settings: " + ", ".join(f"{k}={v}" for k, v in header.items()))
+    for res in results:
+        raw = res["raw_mj_step_per_s"]
+        print(f"\n[{res['world']}] raw mj_step ceiling: {raw:,} steps/s")
+        for a in res["actions"]:
+            print(f"  {a['label']:<24} {a['status']:<8} {a['steps_per_s']:>9,} steps/s"
+                  f"  RTF {a['real_time_factor']:>6}x  (sim {a['sim_seconds']} s,"
+                  f" wall {a['wall_seconds'] * 1000:.1f} ms; ceiling {raw:,} steps/s)")  # fmt: skip
+        for r in res.get("render", []):
+            extra = " (MuJoCo default quality)" if "offsamples" in r else ""
+            fps = f"{r['fps']:>7} fps" if r["fps"] is not None else f"unavailable: {r['error']}"
+            print(f"  render front {r['size']:<8} {fps}{extra}  (ceiling {raw:,} steps/s)")
+    print("\nend-pose errors (train world, from the alley start; target - reached):")
+    for row in errors:
+        err = (
+            f"{row['error_deg']:+.4f} deg"
+            if "error_deg" in row
+            else (
+                f"{row['error_m'] * 1000:+.2f} mm along, {row['lateral_m'] * 1000:+.2f} mm lateral"
+            )
+        )
+        print(f"  {row['label']:<24} {row['status']:<8} {err}  (sim {row['sim_seconds']} s)")
+    return 0
