@@ -1,0 +1,64 @@
+"""``ask-to-act eval``: the offline Ask-to-Act evaluation of one model, and ``eval-report``,
+which puts several evaluated settings into one set of tables and one Fig. 2."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from asktoact.errors import AskToActError
+from asktoact.policy.ask import ASK_POLICIES, DEFAULT_LAMBDA
+from asktoact.policy.mechanisms import MECHANISMS
+
+SUMMARY_KEYS = ("tau", "accuracy", "always_act_accuracy", "qe", "answerable_at5", "wasted_at5",
+                "ambiguity_at5", "auroc", "auprc", "learned_auroc", "learned_auprc")  # fmt: skip
+
+
+def register(subparsers) -> None:
+    """Add the ``eval`` and ``eval-report`` parsers."""
+    p = subparsers.add_parser("eval", help="offline Ask-to-Act evaluation (Tables II-IV, Fig. 2)")
+    p.add_argument("--model", required=True, metavar="DIR", help="a trained model folder")
+    p.add_argument("--data", default="embedded", help="a dataset folder, or 'embedded' (default)")
+    p.add_argument("--split", default="test", help="the split reported once (default test)")
+    p.add_argument("--mechanism", choices=MECHANISMS, default="prune")
+    p.add_argument("--policy", choices=tuple(ASK_POLICIES), default="threshold")
+    p.add_argument("--lambda", dest="lam", type=float, default=DEFAULT_LAMBDA,
+                   help="interaction penalty in J = Acc - lambda * Q/E (default 0.02)")  # fmt: skip
+    p.add_argument("--k", type=int, default=5, help="top-k candidates (default 5)")
+    p.add_argument("--question-map", default=None, metavar="FILE",
+                   help="reuse the question map of a policy.json (default: mine on validation)")  # fmt: skip
+    p.add_argument("--seed", type=int, default=42)
+    p.add_argument("--out", required=True, metavar="DIR", help="folder for the report files")
+    p.set_defaults(func=run_eval)
+    r = subparsers.add_parser("eval-report", help="tables.md and fig2.png over several eval runs")
+    r.add_argument(
+        "runs", nargs="+", metavar="RUN_DIR", help="folders written by `ask-to-act eval`"
+    )
+    r.add_argument("--out", required=True, metavar="DIR")
+    r.set_defaults(func=run_report)
+
+
+def run_eval(args: argparse.Namespace) -> int:
+    """Run one evaluation and print the selected operating point's metrics."""
+    from asktoact.evaluation import EvalConfig, evaluate
+
+    if args.lam < 0:
+        raise AskToActError("--lambda must be >= 0")
+    cfg = EvalConfig(model=args.model, data=args.data, split=args.split, mechanism=args.mechanism,
+                     policy=args.policy, lam=args.lam, k=args.k, question_map=args.question_map,
+                     seed=args.seed)  # fmt: skip
+    metrics = evaluate(cfg, args.out)
+    print(json.dumps({k: metrics.get(k) for k in SUMMARY_KEYS}, indent=2))
+    for note in metrics.get("notes", []):
+        print(f"note: {note}")
+    print(f"wrote {args.out}/episodes.jsonl, metrics.json, policy.json, tables.md, fig2.png")
+    return 0
+
+
+def run_report(args: argparse.Namespace) -> int:
+    """Write the combined tables and figure."""
+    from asktoact.evaluation import report
+
+    out = report(args.runs, args.out)
+    print(f"wrote {out}/tables.md and {out}/fig2.png")
+    return 0

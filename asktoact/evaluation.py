@@ -1,0 +1,301 @@
+"""The offline Ask-to-Act evaluation: load a model, run it on validation and test, select the
+operating point on validation, report it once on test, and write the report files.
+
+Named steps: :func:`score_rows` (the model's probabilities), :func:`counterfactual` (what one
+question would do for every row, through :class:`~asktoact.policy.AskToAct`),
+:func:`fit_policy` (threshold or learned, tau by J on validation), :func:`run_episodes` (the
+test episodes, through the same agent) and :func:`evaluate` (all of it, writing
+``episodes.jsonl``, ``metrics.json``, ``policy.json``, ``tables.md`` and ``fig2.png``).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from asktoact.errors import ArtifactError
+from asktoact.grounding.data import SPLITS, load_splits, write_json, write_jsonl
+from asktoact.policy import AskToAct, QuestionTyper, ThresholdPolicy, oracle_answer, save_policy
+from asktoact.policy.ask import (
+    ASK_POLICIES,
+    DEFAULT_LAMBDA,
+    LearnedPolicy,
+    ask_helps,
+    select_tau,
+    sweep,
+)
+from asktoact.policy.mechanisms import MECHANISMS
+from asktoact.policy.metrics import ambiguity_at_k, detection_scores, summarize
+from asktoact.policy.report import write_fig2, write_tables
+from asktoact.policy.signals import feature_matrix
+
+EPISODES_FILE = "episodes.jsonl"
+METRICS_FILE = "metrics.json"
+NO_AUG_NOTE = ("append-and-rerun on a model trained without clarification augmentation: the paper "
+               "(VI-A) finds such a model ignores the appended text; train with --clar-aug 0.55")  # fmt: skip
+
+
+@dataclass
+class EvalConfig:
+    """Settings of one ``ask-to-act eval`` run."""
+
+    model: str  # model folder
+    data: str = "embedded"  # dataset folder or "embedded"
+    split: str = "test"  # the split reported once
+    mechanism: str = "prune"  # prune | rerun
+    policy: str = "threshold"  # threshold | learned
+    lam: float = DEFAULT_LAMBDA  # interaction penalty lambda in J
+    k: int = 5  # top-k for pruning and the @5 metrics
+    question_map: str | None = None  # policy.json / question map to reuse; None: mine on validation
+    min_pair_count: int = 2  # a (top-1, top-2) pair needs this many validation rows to be mined
+    folds: int = 5  # cross-validation folds for the learned policy's threshold selection
+    seed: int = 42
+
+    def __post_init__(self):
+        if self.mechanism not in MECHANISMS:
+            raise ArtifactError(
+                f"unknown mechanism {self.mechanism!r}; choose {' or '.join(MECHANISMS)}"
+            )
+        if self.policy not in ASK_POLICIES:
+            raise ArtifactError(
+                f"unknown policy {self.policy!r}; choose {' or '.join(ASK_POLICIES)}"
+            )
+        if self.split not in SPLITS or self.split == "validation":
+            raise ArtifactError("--split must be train or test (validation selects tau)")
+        if self.lam < 0 or self.k < 1 or self.min_pair_count < 1 or self.folds < 2:
+            raise ArtifactError(
+                "lambda >= 0, k >= 1, min pair count >= 1 and folds >= 2 are required"
+            )
+
+
+@dataclass
+class Scored:
+    """A split's rows with the model's probabilities."""
+
+    rows: list[dict]
+    probs: np.ndarray
+
+    @property
+    def instructions(self) -> list[str]:
+        """Instructions of the rows."""
+        return [r["instruction"] for r in self.rows]
+
+    @property
+    def golds(self) -> list[str]:
+        """Gold labels of the rows."""
+        return [r["label"] for r in self.rows]
+
+
+def score_rows(model, rows: list[dict]) -> Scored:
+    """The model's raw softmax probabilities for each row's instruction."""
+    if not rows:
+        raise ArtifactError("the split to evaluate has no rows")
+    return Scored(
+        rows, np.asarray(model.predict_proba([r["instruction"] for r in rows]), dtype=np.float64)
+    )
+
+
+def _rerun_table(model, texts: list[str]) -> dict[str, np.ndarray]:
+    """Probabilities for each distinct clarified instruction, in one batch."""
+    unique = sorted(set(texts))
+    if not unique:
+        return {}
+    probs = np.asarray(model.predict_proba(unique), dtype=np.float64)
+    return dict(zip(unique, probs, strict=True))
+
+
+def resolve_all(agent: AskToAct, model, scored: Scored, decisions: list) -> list:
+    """Oracle answers and resolutions for decisions; reruns are batched, then looked up."""
+    from asktoact.policy.mechanisms import rerun_text
+
+    answers = [
+        oracle_answer(d.question, g) if d.asked else None
+        for d, g in zip(decisions, scored.golds, strict=True)
+    ]
+    texts = [rerun_text(d.instruction, d.question.slot, a) for d, a in zip(decisions, answers, strict=True)
+             if d.asked and agent.mechanism == "rerun"]  # fmt: skip
+    table = _rerun_table(model, [t for t in texts if t])
+    return [
+        agent.resolve(d, a, rerun=table.__getitem__)
+        for d, a in zip(decisions, answers, strict=True)
+    ]
+
+
+def counterfactual(
+    agent: AskToAct, model, scored: Scored, classes
+) -> tuple[np.ndarray, np.ndarray]:
+    """(correct now, correct if asked) for every row: the agent forced to ask one question."""
+    decisions = [
+        agent.decide(p, classes, t, force_ask=True)
+        for p, t in zip(scored.probs, scored.instructions, strict=True)
+    ]
+    finals = [r.final for r in resolve_all(agent, model, scored, decisions)]
+    golds = scored.golds
+    now = np.array([d.top_labels[0] == g for d, g in zip(decisions, golds, strict=True)])
+    asked = np.array([f == g for f, g in zip(finals, golds, strict=True)])
+    return now, asked
+
+
+def _oof_confidence(features, target, folds: int, seed: int) -> np.ndarray:
+    """Out-of-fold 1 - P(helps) on validation, so tau is not chosen on the fit's own rows."""
+    from sklearn.model_selection import KFold, StratifiedKFold
+
+    y = np.asarray(target)
+    pos = int(y.sum())
+    splitter = (StratifiedKFold(min(folds, pos), shuffle=True, random_state=seed) if pos >= 2 and len(y) - pos >= 2
+                else KFold(min(folds, len(y)), shuffle=True, random_state=seed))  # fmt: skip
+    conf = np.empty(len(y))
+    for fit_idx, held in splitter.split(features, y):
+        conf[held] = LearnedPolicy.fit(features[fit_idx], y[fit_idx], seed=seed).confidence(
+            features[held]
+        )
+    return conf
+
+
+def fit_policy(cfg: EvalConfig, val: Scored, now: np.ndarray, if_asked: np.ndarray):
+    """The ask policy with tau selected on validation by J; returns (policy, sweep, selected)."""
+    features = feature_matrix(val.probs, val.instructions)
+    if cfg.policy == "threshold":
+        points = sweep(features[:, 0], now, if_asked, lam=cfg.lam)
+        best = select_tau(points)
+        return ThresholdPolicy(tau=best["tau"]), points, best
+    target = ask_helps(now, if_asked)
+    points = sweep(
+        _oof_confidence(features, target, cfg.folds, cfg.seed), now, if_asked, lam=cfg.lam
+    )
+    best = select_tau(points)
+    return LearnedPolicy.fit(features, target, tau=best["tau"], seed=cfg.seed), points, best
+
+
+def run_episodes(agent: AskToAct, model, scored: Scored, classes) -> list[dict]:
+    """The reported episodes, each decided and resolved by the agent (one code path)."""
+    decisions = [
+        agent.decide(p, classes, t) for p, t in zip(scored.probs, scored.instructions, strict=True)
+    ]
+    out = []
+    for row, d, res in zip(
+        scored.rows, decisions, resolve_all(agent, model, scored, decisions), strict=True
+    ):
+        out.append({
+            "id": row["id"], "instruction": row["instruction"], "gold": row["label"],
+            "top5": list(d.top_labels), "top5_probs": [round(p, 6) for p in d.top_probs],
+            "margin": d.margin, "entropy": d.entropy, "confidence": d.confidence, "asked": d.asked,
+            "question_type": d.question.type if d.question else None,
+            "question": d.question.text if d.question else None,
+            "slot": d.question.slot if d.question else None,
+            "answer": res.answer, "final": res.final, "correct": res.final == row["label"],
+        })  # fmt: skip
+    return out
+
+
+def _model_info(model_dir: str) -> dict:
+    path = Path(model_dir) / "metrics.json"
+    manifest = json.loads((Path(model_dir) / "model.json").read_text(encoding="utf-8"))
+    settings = (
+        json.loads(path.read_text(encoding="utf-8")).get("settings", {}) if path.is_file() else {}
+    )
+    name = manifest.get("kind", "model")
+    text_model = (
+        settings.get("config", {}).get("text_model")
+        if isinstance(settings.get("config"), dict)
+        else None
+    )
+    if text_model:
+        name = f"{name}:{Path(str(text_model)).name}"
+    return {"model_name": name, "model_kind": manifest.get("kind"), "clar_aug": settings.get("clar_aug"),
+            "modality": manifest.get("modality", "text")}  # fmt: skip
+
+
+def _typer(cfg: EvalConfig, val: Scored, classes, info: dict) -> QuestionTyper:
+    if cfg.question_map:
+        return QuestionTyper.load(cfg.question_map)
+    from asktoact.policy.signals import top_k
+
+    rankings = [[classes[i] for i in idx] for idx in top_k(val.probs, cfg.k)]
+    return QuestionTyper.mine(rankings, val.golds, min_count=cfg.min_pair_count,
+                              source=f"mined on validation from {info['model_name']}")  # fmt: skip
+
+
+def _notes(cfg: EvalConfig, info: dict, typer: QuestionTyper) -> list[str]:
+    notes = []
+    if cfg.mechanism == "rerun" and not info.get("clar_aug"):
+        notes.append(f"{info['model_name']}: {NO_AUG_NOTE}")
+    if info.get("model_kind") != "tfidf" and not cfg.question_map:
+        notes.append(f"{info['model_name']}: question map {typer.source} (the paper mines it from "
+                     "the TF-IDF baseline; pass --question-map to reuse that one)")  # fmt: skip
+    return notes
+
+
+def evaluate(cfg: EvalConfig, out_dir: str | Path, *, log=print) -> dict:
+    """Run the whole evaluation and write the report files into ``out_dir``; returns metrics."""
+    from asktoact.grounding.models import load_model
+
+    out = Path(out_dir)
+    model, info = load_model(cfg.model), _model_info(cfg.model)
+    classes = [str(c) for c in model.classes_]
+    splits = load_splits(cfg.data, seed=cfg.seed)
+    log(
+        f"scoring {len(splits['validation'])} validation and {len(splits[cfg.split])} {cfg.split} rows"
+    )
+    val, test = score_rows(model, splits["validation"]), score_rows(model, splits[cfg.split])
+    typer = _typer(cfg, val, classes, info)
+    probe = AskToAct(policy=ThresholdPolicy(tau=0.0), typer=typer, mechanism=cfg.mechanism, k=cfg.k)
+    now, if_asked = counterfactual(probe, model, val, classes)
+    policy, points, best = fit_policy(cfg, val, now, if_asked)
+    agent = AskToAct(policy=policy, typer=typer, mechanism=cfg.mechanism, k=cfg.k)
+    episodes = run_episodes(agent, model, test, classes)
+    metrics = _test_metrics(cfg, agent, model, test, classes, episodes)
+    metrics.update(info)
+    metrics.update({
+        "tau": best["tau"], "policy": cfg.policy, "mechanism": cfg.mechanism, "lambda": cfg.lam,
+        "k": cfg.k, "model": str(cfg.model), "data": str(cfg.data), "split": cfg.split,
+        "validation": {"n": len(val.rows), "selected": best, "always_act_accuracy": float(now.mean()),
+                       "ask_all_accuracy": float(if_asked.mean()),
+                       "ask_helps_rate": float(ask_helps(now, if_asked).mean())},
+        "sweep": points, "question_map_source": typer.source,
+        "question_map_pairs": len(typer.pair_types), "notes": _notes(cfg, info, typer),
+    })  # fmt: skip
+    write_jsonl(out / EPISODES_FILE, episodes)
+    write_json(out / METRICS_FILE, metrics)
+    save_policy(out, agent, {"model": str(cfg.model), "lambda": cfg.lam, "selected": best})
+    write_tables(out / "tables.md", [metrics])
+    write_fig2(out / "fig2.png", [metrics])
+    return metrics
+
+
+def _test_metrics(cfg: EvalConfig, agent: AskToAct, model, test: Scored, classes, episodes) -> dict:
+    """Test metrics of the episodes, the test sweep for Fig. 2 and the learned score's AUCs."""
+    metrics = summarize(
+        correct=np.array([e["correct"] for e in episodes]),
+        correct_now=np.array([e["top5"][0] == e["gold"] for e in episodes]),
+        asked=np.array([e["asked"] for e in episodes]),
+        top_labels=[e["top5"] for e in episodes], golds=test.golds,
+        margins=np.array([e["margin"] for e in episodes]),
+    )  # fmt: skip
+    now, if_asked = counterfactual(agent, model, test, classes)
+    features = feature_matrix(test.probs, test.instructions)
+    metrics["test_sweep"] = sweep(agent.policy.confidence(features), now, if_asked, lam=cfg.lam)
+    metrics["learned_auroc"] = metrics["learned_auprc"] = None
+    if isinstance(agent.policy, LearnedPolicy):
+        ambig = ambiguity_at_k([e["top5"] for e in episodes], test.golds)
+        auroc, auprc = detection_scores(ambig, agent.policy.help_probability(features))
+        metrics.update(learned_auroc=auroc, learned_auprc=auprc)
+    return metrics
+
+
+def report(run_dirs: list[str | Path], out_dir: str | Path) -> Path:
+    """Combine the ``metrics.json`` of several eval runs into one ``tables.md`` and ``fig2.png``."""
+    settings = []
+    for run in run_dirs:
+        path = Path(run) / METRICS_FILE
+        try:
+            settings.append(json.loads(path.read_text(encoding="utf-8")))
+        except (OSError, json.JSONDecodeError) as exc:
+            raise ArtifactError(f"cannot read {path}: {exc}") from None
+    out = Path(out_dir)
+    write_tables(out / "tables.md", settings)
+    write_fig2(out / "fig2.png", settings)
+    return out
