@@ -33,6 +33,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="also render with MuJoCo's default quality (4x multisampling, shadows) for comparison",
     )  # fmt: skip
     parser.add_argument("--no-render", action="store_true", help="skip the render measurements")
+    parser.add_argument(
+        "--skid-steer", action="store_true",
+        help="also measure a true wheel-ground skid-steer base (the drive not chosen)",
+    )  # fmt: skip
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -147,8 +151,10 @@ def run(args: argparse.Namespace) -> int:
     alley = make_env("train", SimConfig(render=False))
     errors = pose_errors(alley)
     alley.close()
+    skid = skid_steer_comparison() if args.skid_steer else None
     if args.json:
-        print(json.dumps({"settings": header, "worlds": results, "pose_errors": errors}, indent=2))
+        payload = {"settings": header, "worlds": results, "pose_errors": errors}
+        print(json.dumps({**payload, "skid_steer": skid} if skid else payload, indent=2))
         return 0
     print("settings: " + ", ".join(f"{k}={v}" for k, v in header.items()))
     for res in results:
@@ -172,4 +178,57 @@ def run(args: argparse.Namespace) -> int:
             )
         )
         print(f"  {row['label']:<24} {row['status']:<8} {err}  (sim {row['sim_seconds']} s)")
+    if skid:
+        t = skid["turn_90"]
+        print(f"\nskid-steer (wheel-ground) base, not used: turn 90 error {t['error_deg']:+.4f} deg,"
+              f" sim {t['sim_seconds']} s, {t['steps_per_s']:,} steps/s;"
+              f" raw mj_step {skid['raw_mj_step_per_s']:,} steps/s")  # fmt: skip
     return 0
+
+
+# ---------------------------------------------------------------- the drive we did not choose
+
+_SKID_XML = """<mujoco><option timestep="0.002" integrator="implicitfast"/><worldbody>
+<geom type="plane" size="20 20 .1" friction="1 0.005 0.0001"/>
+<body name="base" pos="0 0 0.1"><freejoint/>
+<geom type="box" size="0.21 0.155 0.09" pos="0 0 0.03" mass="17" contype="0" conaffinity="0"/>
+{wheels}</body></worldbody><actuator>{actuators}</actuator></mujoco>"""
+
+
+def skid_steer_comparison() -> dict:
+    """A true wheel-ground skid-steer base (free joint, four wheel velocity servos): a 90-degree
+    turn and a 1 m move under simple P control, and its raw mj_step rate, for docs/sim.md."""
+    import mujoco
+
+    wheels, actuators = "", ""
+    for name, (x, y) in {"fl": (0.131, 0.188), "fr": (0.131, -0.188),
+                         "rl": (-0.131, 0.188), "rr": (-0.131, -0.188)}.items():  # fmt: skip
+        wheels += (f'<body pos="{x} {y} 0"><joint name="{name}" type="hinge" axis="0 1 0"/>'
+                   '<geom type="cylinder" size="0.098 0.02" euler="90 0 0" mass="0.5"/></body>')  # fmt: skip
+        actuators += f'<velocity joint="{name}" kv="20" forcerange="-20 20"/>'
+    m = mujoco.MjModel.from_xml_string(_SKID_XML.format(wheels=wheels, actuators=actuators))
+    d = mujoco.MjData(m)
+
+    def yaw() -> float:
+        q = d.qpos[3:7]
+        return math.atan2(2 * (q[0] * q[3] + q[1] * q[2]), 1 - 2 * (q[2] ** 2 + q[3] ** 2))
+
+    mujoco.mj_step(m, d, nstep=500)  # settle on the wheels
+    target, unwrapped, prev, sim0, steps = yaw() + math.pi / 2, yaw(), yaw(), d.time, 0
+    t0 = time.perf_counter()
+    while d.time - sim0 < 15:
+        y = yaw()
+        unwrapped += (y - prev + math.pi) % (2 * math.pi) - math.pi
+        prev, err = y, target - unwrapped
+        if abs(err) < math.radians(0.05) and abs(d.qvel[5]) < 0.02:
+            break
+        w = max(-1.2, min(1.2, 4 * err)) * 0.376 / 2 / 0.098 * 1.5  # wheel speed, slip-padded
+        d.ctrl[:] = [-w, w, -w, w]
+        mujoco.mj_step(m, d, nstep=5)
+        steps += 5
+    turn = {"error_deg": round(math.degrees(target - unwrapped), 4),
+            "sim_seconds": round(d.time - sim0, 2),
+            "steps_per_s": round(steps / (time.perf_counter() - t0))}  # fmt: skip
+    t0 = time.perf_counter()
+    mujoco.mj_step(m, d, nstep=20000)
+    return {"turn_90": turn, "raw_mj_step_per_s": round(20000 / (time.perf_counter() - t0))}
