@@ -174,14 +174,14 @@ def goto_clause(rng: random.Random, vague: bool) -> Clause:
     """Go into a room or hallway, through or to a doorway, to an object or relative landmark;
     vague: which doorway ("go through the doorway"), or into vs up to a doorway."""
     if vague:
-        room = rng.choice(V.DOORWAY_ROOMS)
+        door, room = rng.choice(list(V.DOORWAYS.items()))
         if rng.random() < 0.5:
             text = rng.choice(["go through the doorway", "go through that door",
                                "head through the doorway", "go through the opening"])  # fmt: skip
             if rng.random() < 0.5:
                 return Clause("move through doorway ahead", text, "target",
                               rng.choice(["the one in front of you", "the one ahead"]))  # fmt: skip
-            return Clause(f"move through {room} - hall doorway", text, "target",
+            return Clause(f"move through {door}", text, "target",
                           rng.choice([f"the {room} door", f"the {room} doorway"]))  # fmt: skip
         mode = rng.choice(["through", "to"])
         text = rng.choice([f"head over to the {room} doorway", f"go to the {room} door",
@@ -189,7 +189,7 @@ def goto_clause(rng: random.Random, vague: bool) -> Clause:
         answer = (
             "go through it" if mode == "through" else rng.choice(["just up to it", "stop at it"])
         )
-        return Clause(f"move {mode} {room} - hall doorway", text, "traversal", answer)
+        return Clause(f"move {mode} {door}", text, "traversal", answer)
     kind = _pick(rng, {"room": 5, "hall": 2, "door": 3, "object": 4, "relative": 4})
     if kind in ("room", "hall"):
         place = rng.choice(list(V.ROOMS if kind == "room" else V.HALLWAYS))
@@ -197,9 +197,9 @@ def goto_clause(rng: random.Random, vague: bool) -> Clause:
         verb = rng.choice(["go into", "enter", "head into", "move into", "drive into", "go in"])
         return Clause(f"move into {place}", f"{verb} {name}")
     if kind == "door":
-        room = rng.choice(V.DOORWAY_ROOMS)
+        door, room = rng.choice(list(V.DOORWAYS.items()))
         name = rng.choice([f"the {room} doorway", f"the doorway to the {room}", f"the {room} door"])
-        return Clause(f"move through {room} - hall doorway",
+        return Clause(f"move through {door}",
                       rng.choice([f"go through {name}", f"pass through {name}"]))  # fmt: skip
     table = V.OBJECTS if kind == "object" else V.RELATIVE
     place = rng.choice(list(table))

@@ -25,14 +25,17 @@ HALLWAYS = {
     "office hallway": ["the office hallway", "the hall outside the office"],
     "stairwell hallway": ["the stairwell hallway", "the hallway by the stairs"],
 }  # fmt: skip
-DOORWAY_ROOMS = (
-    "dark room", "office", "kitchen", "conference room", "cleaning room", "tv room",
-    "construction room", "shoe start room",
-)  # fmt: skip
-"""Rooms with a doorway to the hall, named "<room> - hall doorway"."""
-DOORWAYS = {f"{room} - hall doorway": room for room in DOORWAY_ROOMS}
+DOORWAYS = {
+    "dark room - hall doorway": "dark room", "office - hall doorway": "office",
+    "kitchen - hall doorway": "kitchen", "conference room - hall doorway": "conference room",
+    "cleaning room - hall doorway": "cleaning room", "tv - hall doorway": "tv room",
+    "shoe start - hall doorway": "shoe start room", "foyer - hall doorway": "foyer",
+    "stairwell - hall doorway": "stairwell", "construction room - office doorway": "construction room",
+}  # fmt: skip
+"""Doorways of the ``main`` world (the corpus' names: "tv - hall doorway") -> the room a
+commander names them by ("the tv room doorway")."""
 OBJECTS = {
-    "bucket with rope": [
+    "orange bucket with rope": [
         "the orange bucket", "the bucket with the rope", "the orange bucket with rope",
     ],
     "shovel": ["the shovel"],

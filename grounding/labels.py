@@ -279,14 +279,18 @@ _RUN_ON = re.compile(
 )
 """A clause that starts right after a complete one, without a comma ("turn right 90 degrees
 move forward 3 feet")."""
+_RUN_ON_ACTION = re.compile(
+    r"(\S)\s+(?=(?:turn|rotate|move)\s+(?:left|right|forward|back|to|into|through|around|\d)\b)"
+)
+"""The same before a clause that plainly starts an action ("... doorway turn to face north")."""
 
 
 def _clauses(text: str) -> list[str]:
-    text = _RUN_ON.sub(r"\1, ", text)
     out: list[str] = []
-    for p in _SPLIT.split(text):
-        m = _PHOTO_SUFFIX.match(p or "")  # "turn to face north send image"
-        out.extend([m.group("head"), m.group("photo")] if m else [p])
+    for part in _SPLIT.split(_RUN_ON.sub(r"\1, ", text)):
+        for p in _RUN_ON_ACTION.sub(r"\1, ", part or "").split(", "):
+            m = _PHOTO_SUFFIX.match(p)  # "turn to face north send image"
+            out.extend([m.group("head"), m.group("photo")] if m else [p])
     return [p for p in out if p and p.strip() and p.strip() not in _CONNECTIVES]
 
 

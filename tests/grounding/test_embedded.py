@@ -84,3 +84,16 @@ def test_config_validation():
         E.EmbeddedConfig(underspecified_share=1.5)
     with pytest.raises(ValueError):
         E.EmbeddedConfig(rows=3)
+
+
+def test_named_places_exist_in_the_simulated_main_world():
+    """Every named goto target resolves in scenes/main.toml (relative landmarks aside)."""
+    from importlib.resources import files
+
+    worldspec = pytest.importorskip("asktoact.sim.worldspec")
+    path = files("asktoact.scenes") / "main.toml"
+    if not path.is_file():
+        pytest.skip("scenes/main.toml not present yet")
+    places = set(worldspec.load_world(path).places())
+    named = set(V.PLACES) - set(V.RELATIVE)
+    assert named <= places, sorted(named - places)
