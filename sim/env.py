@@ -82,7 +82,7 @@ class Env:
         # action kind -> executor; grounded execution (goto, landmarks) replaces entries here
         self.executors: dict[str, Callable[[Env, Action], Outcome]] = dict(EXECUTORS)
         self._episode = _Episode()
-        self.reset(seed=0)
+        self.set_pose(*self._start_pose(0, {})[1:])  # at rest at the default start, no GL yet
 
     # ------------------------------------------------------------ state
 
@@ -125,28 +125,8 @@ class Env:
         Without options the world's default start is used. With ``pose_noise_*`` in the config,
         the start pose is jittered by a generator seeded with ``seed``; otherwise reset is exact.
         """
-        options = dict(options or {})
-        unknown = set(options) - {"start", "pose"}
-        if unknown:
-            raise AskToActError(f"unknown reset options {sorted(unknown)}; use 'start' or 'pose'")
         mujoco.mj_resetData(self.model, self.data)
-        start_name = None
-        if "pose" in options:
-            p = options["pose"]
-            try:
-                x, y, yaw = float(p["x"]), float(p["y"]), float(p.get("yaw_deg", 0.0))
-            except (KeyError, TypeError, ValueError):
-                raise AskToActError(
-                    f"reset pose needs numeric x, y[, yaw_deg], got {p!r}"
-                ) from None
-        else:
-            start = self.world.start(options.get("start") or self.world.default_start)
-            start_name, x, y, yaw = start.name, start.x, start.y, start.yaw_deg
-        rng = np.random.default_rng(seed)
-        if self.config.pose_noise_m or self.config.pose_noise_deg:
-            x += float(rng.normal(0.0, self.config.pose_noise_m))
-            y += float(rng.normal(0.0, self.config.pose_noise_m))
-            yaw += float(rng.normal(0.0, self.config.pose_noise_deg))
+        start_name, x, y, yaw = self._start_pose(seed, dict(options or {}))
         self.set_pose(x, y, yaw)
         self._episode = _Episode()
         self._sample(force=True)
@@ -159,6 +139,32 @@ class Env:
             "render_error": self.renderer.error,
         }
         return {"pose": self.pose, "frame": frame}, info
+
+    def _start_pose(
+        self, seed: int | None, options: dict
+    ) -> tuple[str | None, float, float, float]:
+        """(start name or None, x, y, yaw_deg) from reset options, jittered by the seed if set."""
+        unknown = set(options) - {"start", "pose"}
+        if unknown:
+            raise AskToActError(f"unknown reset options {sorted(unknown)}; use 'start' or 'pose'")
+        start_name = None
+        if "pose" in options:
+            p = options["pose"]
+            try:
+                x, y, yaw = float(p["x"]), float(p["y"]), float(p.get("yaw_deg", 0.0))
+            except (KeyError, TypeError, ValueError, AttributeError):
+                raise AskToActError(
+                    f"reset pose needs numeric x, y[, yaw_deg], got {p!r}"
+                ) from None
+        else:
+            start = self.world.start(options.get("start") or self.world.default_start)
+            start_name, x, y, yaw = start.name, start.x, start.y, start.yaw_deg
+        if self.config.pose_noise_m or self.config.pose_noise_deg:
+            rng = np.random.default_rng(seed)
+            x += float(rng.normal(0.0, self.config.pose_noise_m))
+            y += float(rng.normal(0.0, self.config.pose_noise_m))
+            yaw += float(rng.normal(0.0, self.config.pose_noise_deg))
+        return start_name, x, y, yaw
 
     def execute(self, action_or_label: str | Action | ParsedLabel | list[Action]) -> ExecResult:
         """Run a label's actions in order; stop at the first action that is not ``ok``."""

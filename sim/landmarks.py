@@ -1,0 +1,365 @@
+"""Resolving a ``goto`` target or a ``face`` landmark against the robot's pose and the world.
+
+:func:`resolve` turns SCOUT's place phrases into a :class:`Target` (goal points for the
+planner, an optional forced doorway, a point or heading to face at the end, or a straight drive
+found by ray casting) or an :class:`Unresolved` with the reason. Three families:
+
+- named places: rooms, hallways, doorways, objects and start places by name or alias, with
+  SCOUT's spellings ("conf room", "tv room", capitals, "<room> <object>", small typos);
+- relative landmarks, read from the robot's pose: "the wall ahead" / "left wall" (ray cast),
+  "the doorway on the left", "the room ahead", "the center of the current room", "the end of
+  the hallway", "parallel with alley door 2";
+- objects ("the orange bucket"): the free approach point around it, facing it.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import re
+from dataclasses import dataclass, field
+
+from asktoact.grounding.labels import COMPASS, COMPASS_YAW_DEG, normalize_place
+from asktoact.sim import constants as C
+from asktoact.sim.places import PlaceGraph, doorway_sides, is_hallway, object_approaches
+from asktoact.sim.world import Doorway, Room, heading_to, yaw_wrap_deg
+
+Point = tuple[float, float]
+WALL_GAP = 0.3  # a "move to the wall" stops with the robot's front this far from it (m)
+FUZZY_CUTOFF = 0.86  # difflib ratio for typo-tolerant name matching
+SECTORS = {"ahead": 0.0, "left": 90.0, "right": -90.0, "behind": 180.0}
+START_WORDS = (
+    "start", "start position", "starting position", "starting point", "start point",
+    "starting room", "beginning",
+)  # fmt: skip
+
+
+@dataclass
+class Target:
+    """Where a goto ends: goal points (planner picks the cheapest), or a straight drive."""
+
+    what: str  # description for the result's reason
+    goals: list[Point] = field(default_factory=list)
+    via: list[Point] = field(default_factory=list)  # forced waypoints before the goals
+    face: Point | None = None  # point to face at the end
+    yaw_deg: float | None = None  # heading to take first (straight drives) or at the end
+    straight: float | None = None  # metres to drive along ``yaw_deg`` (or the current heading)
+
+
+@dataclass
+class Unresolved:
+    """A target that names nothing in this world, with the reason."""
+
+    reason: str
+
+
+# ------------------------------------------------------------------ geometry helpers
+
+
+def bearing(pose: dict, p: Point) -> float:
+    """Angle of ``p`` relative to the robot's heading (degrees, left positive)."""
+    return yaw_wrap_deg(heading_to(pose["x"], pose["y"], *p) - pose["yaw_deg"])
+
+
+def current_room(graph: PlaceGraph, pose: dict) -> Room:
+    """The room the robot is in (the nearest one when it stands on a wall line)."""
+    x, y = pose["x"], pose["y"]
+    room = graph.spec.room_at(x, y)
+    if room is not None:
+        return room
+
+    def gap(r: Room) -> float:
+        return math.hypot(max(r.x0 - x, 0, x - r.x1), max(r.y0 - y, 0, y - r.y1))
+
+    return min(graph.spec.rooms, key=gap)
+
+
+def ray_distance(graph: PlaceGraph, x: float, y: float, yaw_deg: float) -> float:
+    """Distance from (x, y) along ``yaw_deg`` to the first wall or collidable object."""
+    dx, dy = math.cos(math.radians(yaw_deg)), math.sin(math.radians(yaw_deg))
+    best = 1e3
+    for w in graph.spec.walls():
+        t = _ray_box(x, y, dx, dy, w.center[0], w.center[1], w.half_size[0], w.half_size[1])
+        best = min(best, t)
+    for o in graph.obstacles:
+        if o.half is None:
+            t = _ray_circle(x, y, dx, dy, o.x, o.y, o.radius)
+        else:  # into the object's frame
+            c, s = math.cos(-o.yaw), math.sin(-o.yaw)
+            lx, ly = c * (x - o.x) - s * (y - o.y), s * (x - o.x) + c * (y - o.y)
+            t = _ray_box(lx, ly, c * dx - s * dy, s * dx + c * dy, 0.0, 0.0, *o.half)
+        best = min(best, t)
+    return best
+
+
+def _ray_box(x, y, dx, dy, cx, cy, hx, hy) -> float:
+    t0, t1 = 0.0, math.inf
+    for p, d, lo, hi in ((x, dx, cx - hx, cx + hx), (y, dy, cy - hy, cy + hy)):
+        if abs(d) < 1e-12:
+            if not lo <= p <= hi:
+                return math.inf
+            continue
+        a, b = (lo - p) / d, (hi - p) / d
+        t0, t1 = max(t0, min(a, b)), min(t1, max(a, b))
+    return t0 if t0 <= t1 else math.inf
+
+
+def _ray_circle(x, y, dx, dy, cx, cy, r) -> float:
+    fx, fy = x - cx, y - cy
+    b = fx * dx + fy * dy
+    c = fx * fx + fy * fy - r * r
+    disc = b * b - c
+    if disc < 0:
+        return math.inf
+    t = -b - math.sqrt(disc)
+    return t if t >= 0 else (0.0 if c <= 0 else math.inf)
+
+
+def clear_ahead(graph: PlaceGraph, pose: dict, yaw_deg: float) -> float:
+    """How far the robot can drive along ``yaw_deg`` and stop ``WALL_GAP`` short of a hit."""
+    side = C.FOOTPRINT_HALF[1]
+    lx, ly = -math.sin(math.radians(yaw_deg)), math.cos(math.radians(yaw_deg))
+    hits = [
+        ray_distance(graph, pose["x"] + k * side * lx, pose["y"] + k * side * ly, yaw_deg)
+        for k in (-1.0, 0.0, 1.0)
+    ]
+    return max(0.0, min(hits) - C.FOOTPRINT_HALF[0] - WALL_GAP)
+
+
+# ------------------------------------------------------------------ named places
+
+
+def _variants(key: str) -> list[str]:
+    out = [key]
+    for a, b in ((" hall doorway", " - hall doorway"), ("hall door", "hall doorway"),
+                 (" door", " doorway"), ("hall ", "hallway "), (" hall", " hallway"),
+                 ("tv set", "tv"), ("  ", " ")):  # fmt: skip
+        if a in key:
+            out.append(key.replace(a, b))
+    out += [re.sub(r"\s+(?:room|area)$", "", key), re.sub(r"^(?:current|this|that)\s+", "", key)]
+    return list(dict.fromkeys(out))
+
+
+def named_places(graph: PlaceGraph) -> dict[str, tuple[str, str]]:
+    """Every name and alias -> (kind, canonical name); kinds: room, doorway, object, start."""
+    spec, out = graph.spec, {}
+    groups = (("room", spec.rooms), ("doorway", spec.doorways), ("object", spec.objects),
+              ("start", spec.starts))  # fmt: skip
+    for kind, items in groups:
+        for item in items:
+            for key in (item.name, *item.aliases):
+                out.setdefault(key, (kind, item.name))
+    for word in START_WORDS:
+        out.setdefault(word, ("start", spec.start(spec.default_start).name))
+    return out
+
+
+def lookup(graph: PlaceGraph, text: str) -> tuple[str, str] | None:
+    """(kind, name) of a named place, tolerating SCOUT spellings and small typos, or None."""
+    names = named_places(graph)
+    key = normalize_place(text)
+    for v in _variants(key):
+        if v in names:
+            return names[v]
+    for room in graph.spec.rooms:  # "<room> <object>": an object named with its room
+        for prefix in (room.name, *room.aliases):
+            if key.startswith(prefix + " "):
+                rest = key[len(prefix) + 1 :]
+                hit = names.get(rest)
+                if hit and hit[0] == "object":
+                    return hit
+    close = difflib.get_close_matches(key, list(names), n=1, cutoff=FUZZY_CUTOFF)
+    return names[close[0]] if close else None
+
+
+def place_target(graph: PlaceGraph, kind: str, name: str, mode: str, pose: dict) -> Target:
+    """The Target of a named place for ``mode`` (into | through | to)."""
+    spec = graph.spec
+    if kind == "room":
+        node = graph.nodes.get(f"room:{name}")
+        room = spec.room(name)
+        goal = (node.x, node.y) if node else room.center
+        return Target(f"{name} at ({goal[0]:.2f}, {goal[1]:.2f})", goals=[goal])
+    if kind == "doorway":
+        return doorway_target(graph, next(d for d in spec.doorways if d.name == name), mode, pose)
+    if kind == "object":
+        obj = next(o for o in spec.objects if o.name == name)
+        goals = object_approaches(graph, obj)
+        return Target(f"{name} at ({obj.x:.2f}, {obj.y:.2f})", goals=goals, face=(obj.x, obj.y))
+    s = spec.start(name)
+    return Target(f"start {s.name} at ({s.x:.2f}, {s.y:.2f})", goals=[(s.x, s.y)])
+
+
+def doorway_target(graph: PlaceGraph, d: Doorway, mode: str, pose: dict) -> Target:
+    """``to``: the near side of the opening, facing it; ``through``/``into``: the far side."""
+    sides = doorway_sides(graph, d.name)
+    here = current_room(graph, pose).name
+    if mode in ("through", "into") and here in sides:
+        far = next(p for r, p in sides.items() if r != here)
+        return Target(f"through {d.name}", goals=[far], via=[sides[here]])
+    return Target(f"{d.name} at ({d.center[0]:.2f}, {d.center[1]:.2f})",
+                  goals=list(sides.values()), face=d.center)  # fmt: skip
+
+
+# ------------------------------------------------------------------ relative landmarks
+
+
+def sector_of(text: str) -> str | None:
+    """ahead | left | right | behind named by a phrase, or None."""
+    if re.search(r"\b(behind|back|came|entered|came in)\b", text):
+        return "behind"
+    if re.search(r"\bleft\b", text):
+        return "left"
+    if re.search(r"\bright\b", text):
+        return "right"
+    if re.search(r"\b(ahead|front|facing|forward|straight|across|next)\b", text):
+        return "ahead"
+    return None
+
+
+def _sector_cost(pose: dict, p: Point, sector: str | None) -> float:
+    dist = math.dist((pose["x"], pose["y"]), p)
+    if sector is None:
+        return dist
+    off = abs(yaw_wrap_deg(bearing(pose, p) - SECTORS[sector]))
+    return dist + (50.0 if off > 80.0 else 0.0) + off / 45.0
+
+
+def pick_doorway(graph: PlaceGraph, pose: dict, text: str, want=None) -> Doorway | None:
+    """The doorway of the current room a phrase points at ("on the left", "other", "second")."""
+    here = current_room(graph, pose).name
+    cands = [d for d in graph.spec.doorways if here in d.rooms and (want is None or want(d, here))]
+    if not cands:
+        return None
+    sector = sector_of(text)
+    ranked = sorted(cands, key=lambda d: _sector_cost(pose, d.center, sector))
+    k = 1 if re.search(r"\b(other|second|next)\b", text) and len(ranked) > 1 else 0
+    return ranked[k]
+
+
+def _other_room(d: Doorway, here: str) -> str:
+    return d.rooms[1] if d.rooms[0] == here else d.rooms[0]
+
+
+def adjacent_room_target(graph: PlaceGraph, pose: dict, text: str, hallway: bool | None):
+    """Into the neighbouring room (or hallway) through the doorway the phrase points at."""
+    spec = graph.spec
+
+    def want(d: Doorway, here: str) -> bool:
+        return hallway is None or is_hallway(spec.room(_other_room(d, here))) == hallway
+
+    d = pick_doorway(graph, pose, text, want)
+    if d is None:
+        kind = "hallway" if hallway else "room"
+        return Unresolved(f"no {kind} next to {current_room(graph, pose).name!r} for {text!r}")
+    here = current_room(graph, pose).name
+    target = place_target(graph, "room", _other_room(d, here), "into", pose)
+    sides = doorway_sides(graph, d.name)
+    target.via = [sides[here], sides[_other_room(d, here)]]
+    target.what = f"{_other_room(d, here)} via {d.name}"
+    return target
+
+
+def wall_target(graph: PlaceGraph, pose: dict, text: str) -> Target:
+    """Drive straight to the wall ahead / left / right / behind / at a compass side."""
+    compass = next((COMPASS[w] for w in text.split() if w in COMPASS and len(w) > 2), None)
+    if compass:
+        yaw = COMPASS_YAW_DEG[compass]
+    else:
+        yaw = pose["yaw_deg"] + SECTORS[sector_of(text) or "ahead"]
+    yaw = yaw_wrap_deg(yaw)
+    dist = clear_ahead(graph, pose, yaw)
+    if "halfway" in text:
+        dist /= 2
+    return Target(f"wall at {yaw:.0f} deg, {dist:.2f} m", yaw_deg=yaw, straight=dist)
+
+
+def hallway_end_target(graph: PlaceGraph, pose: dict, text: str) -> Target | Unresolved:
+    """The end of a hallway (the current one, or one named) nearest the robot's heading."""
+    m = re.search(r"end of (?:the )?(.+?)(?: ahead| in front of you)?$", text)
+    name = normalize_place(m.group(1)) if m else ""
+    hit = lookup(graph, name) if name not in ("hallway", "hall", "alley", "") else None
+    room = graph.spec.room(hit[1]) if hit and hit[0] == "room" else current_room(graph, pose)
+    inset = graph.inset(room) + 0.1
+    cx, cy = room.center
+    if room.x1 - room.x0 >= room.y1 - room.y0:
+        ends = [(room.x0 + inset, cy), (room.x1 - inset, cy)]
+    else:
+        ends = [(cx, room.y0 + inset), (cx, room.y1 - inset)]
+    if "halfway" in text:
+        return Target(f"middle of {room.name}", goals=[room.center])
+    if room.contains(pose["x"], pose["y"]):  # the end the robot is heading for
+        end = min(ends, key=lambda p: abs(bearing(pose, p)))
+    else:  # the far end of a hallway entered from outside
+        end = max(ends, key=lambda p: math.dist((pose["x"], pose["y"]), p))
+    return Target(f"end of {room.name} at ({end[0]:.2f}, {end[1]:.2f})", goals=[end])
+
+
+def center_target(graph: PlaceGraph, pose: dict, text: str) -> Target | Unresolved:
+    """The free centre of the current room, or of the room the phrase points at."""
+    if re.search(r"\b(current|this|the room|room)$", text) or sector_of(text) is None:
+        room = current_room(graph, pose)
+        return place_target(graph, "room", room.name, "to", pose)
+    return adjacent_room_target(graph, pose, text, None)
+
+
+def parallel_target(graph: PlaceGraph, pose: dict, text: str) -> Target | Unresolved:
+    """Drive along the heading until level with a named place ("parallel with alley door 2")."""
+    name = re.sub(r"^(?:parallel|level|even) with\s+", "", text)
+    hit = lookup(graph, name)
+    if hit is None:
+        return Unresolved(f"no place called {name!r} in {graph.spec.name!r}")
+    p = _place_point(graph, *hit)
+    yaw = math.radians(pose["yaw_deg"])
+    along = (p[0] - pose["x"]) * math.cos(yaw) + (p[1] - pose["y"]) * math.sin(yaw)
+    dist = min(along, clear_ahead(graph, pose, pose["yaw_deg"])) if along > 0 else 0.0
+    return Target(f"level with {hit[1]}", yaw_deg=pose["yaw_deg"], straight=max(0.0, dist))
+
+
+def _place_point(graph: PlaceGraph, kind: str, name: str) -> Point:
+    spec = graph.spec
+    if kind == "start":
+        s = spec.start(name)
+        return (s.x, s.y)
+    return spec.places()[name]
+
+
+# ------------------------------------------------------------------ the resolver
+
+_RELATIVE = (
+    (re.compile(r"\b(end of|halfway down)\b"), hallway_end_target),
+    (re.compile(r"^(?:parallel|level|even) with "), parallel_target),
+    (re.compile(r"\b(center|centre|middle)\b"), center_target),
+    (re.compile(r"\bwalls?\b"), wall_target),
+)
+_AHEAD = re.compile(
+    r"^(?:as far as (?:you )?can|(?:you|ytou) can|forward|down the hall(?:way)?|you hit something"
+    r"|obstacle|obstruction|you reach the wall.*)$"
+)
+
+
+def resolve(graph: PlaceGraph, mode: str, target: str, pose: dict) -> Target | Unresolved:
+    """Resolve a goto's ``mode`` and ``target`` (or a face landmark) from the robot's ``pose``."""
+    text = normalize_place(target or "")
+    text = re.sub(r"^(?:your|my)\s+", "", text)
+    if not text:
+        return Unresolved("no target given")
+    hit = lookup(graph, text)
+    if hit is not None:
+        return place_target(graph, hit[0], hit[1], mode, pose)
+    for pattern, fn in _RELATIVE:
+        if pattern.search(text):
+            return fn(graph, pose, text)
+    if _AHEAD.match(text):
+        dist = clear_ahead(graph, pose, pose["yaw_deg"])
+        return Target(f"as far as clear ahead, {dist:.2f} m", straight=dist)
+    if re.search(r"\b(doorway|door|opening)\b", text):
+        d = pick_doorway(graph, pose, text)
+        if d is None:
+            return Unresolved(f"no doorway in {current_room(graph, pose).name!r}")
+        return doorway_target(graph, d, "through" if "through" in text else mode, pose)
+    if re.search(r"\b(hallway|hall|corridor)\b", text):
+        return adjacent_room_target(graph, pose, text, True)
+    if re.search(r"\b(room|space)\b", text):
+        return adjacent_room_target(graph, pose, text, False)
+    return Unresolved(f"no place, object or landmark called {text!r} in {graph.spec.name!r}")

@@ -1,0 +1,280 @@
+"""Place graphs: rooms, doorways and objects of a world as named 2D nodes, and paths between them.
+
+A :class:`PlaceGraph` is derived from a :class:`~asktoact.sim.world.WorldSpec` (no extra data
+to keep in sync): every room gets a node at the free point nearest its centre, every doorway two
+nodes, one on each side of the opening at ``door_standoff`` metres from the wall line (so the
+robot crosses an opening square to it, never at a slant that clips a door post), and every
+object a ring of approach points around its footprint. Within a room (a convex rectangle) any
+two nodes whose straight segment keeps the robot clear of every object are connected; the two
+sides of a doorway are connected through the opening. :meth:`PlaceGraph.plan` runs Dijkstra
+from the robot's position to the cheapest of a set of goal points and returns the waypoints.
+
+Clearance is the robot's turning circle (:data:`ROBOT_RADIUS`) plus ``margin``, so the robot can
+turn in place at every waypoint.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass, field
+
+from asktoact.sim import constants as C
+from asktoact.sim.world import Room, WorldObject, WorldSpec
+
+ROBOT_RADIUS = math.hypot(*C.FOOTPRINT_HALF)  # turning circle of the collision box (m)
+HALLWAY_WORDS = ("hallway", "hall", "alley", "corridor")
+
+
+@dataclass(frozen=True)
+class PlaceConfig:
+    """Clearances of a place graph (metres)."""
+
+    margin: float = 0.08  # free space beyond the robot's turning circle
+    door_standoff: float = 0.6  # approach points this far from a doorway's wall line
+    object_gap: float = 0.25  # stop this far (plus the robot's radius) from an object
+    sample_step: float = 0.08  # spacing of clearance checks along a segment
+
+    def __post_init__(self) -> None:
+        for name in ("margin", "door_standoff", "object_gap", "sample_step"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+
+
+@dataclass(frozen=True)
+class Footprint:
+    """The floor footprint of an object: a rotated box (half x, y) or a circle (radius)."""
+
+    name: str
+    x: float
+    y: float
+    half: tuple[float, float] | None  # box half extents in the object frame
+    radius: float  # circle radius, or the box's bounding radius
+    yaw: float  # radians
+
+    def distance(self, x: float, y: float) -> float:
+        """Distance from (x, y) to the footprint's edge (0 inside)."""
+        dx, dy = x - self.x, y - self.y
+        if self.half is None:
+            return max(0.0, math.hypot(dx, dy) - self.radius)
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        lx, ly = abs(c * dx + s * dy), abs(-s * dx + c * dy)
+        return math.hypot(max(0.0, lx - self.half[0]), max(0.0, ly - self.half[1]))
+
+
+def footprint(obj: WorldObject) -> Footprint:
+    """The footprint of a world object."""
+    if obj.shape == "box":
+        half = (obj.size[0], obj.size[1])
+        return Footprint(obj.name, obj.x, obj.y, half, math.hypot(*half), math.radians(obj.yaw_deg))
+    return Footprint(obj.name, obj.x, obj.y, None, obj.size[0], 0.0)
+
+
+@dataclass(frozen=True)
+class Node:
+    """A named point of the place graph; ``kind`` is room | doorway | object."""
+
+    key: str  # unique: "room:<name>", "door:<name>:<room>", "object:<name>:<k>"
+    place: str  # the place it belongs to
+    kind: str
+    room: str  # the room the point lies in
+    x: float
+    y: float
+
+
+def is_hallway(room: Room) -> bool:
+    """True for corridors: a hallway word in the name, or a rectangle over 3:1."""
+    w, h = room.x1 - room.x0, room.y1 - room.y0
+    return any(word in room.name.split() for word in HALLWAY_WORDS) or max(w, h) > 3 * min(w, h)
+
+
+@dataclass
+class PlaceGraph:
+    """Nodes and edges of one world; build with :func:`build_place_graph`."""
+
+    spec: WorldSpec
+    config: PlaceConfig
+    nodes: dict[str, Node] = field(default_factory=dict)
+    edges: dict[str, dict[str, float]] = field(default_factory=dict)
+    obstacles: list[Footprint] = field(default_factory=list)
+
+    # ------------------------------------------------------------ free space
+
+    @property
+    def clearance(self) -> float:
+        """Distance the robot's centre keeps from walls and objects."""
+        return ROBOT_RADIUS + self.config.margin
+
+    def inset(self, room: Room) -> float:
+        """How far inside a room's rectangle the robot's centre must stay."""
+        return self.spec.wall_thickness / 2 + self.clearance
+
+    def rooms_at(self, x: float, y: float, slack: float = 0.0) -> list[Room]:
+        """Rooms whose rectangle (grown by ``slack``) contains (x, y)."""
+        return [r for r in self.spec.rooms if r.contains(x, y, -slack)]
+
+    def clear_of_objects(self, x: float, y: float, extra: float = 0.0) -> bool:
+        """True when the robot at (x, y) keeps its clearance from every collidable object."""
+        return all(o.distance(x, y) >= self.clearance + extra for o in self.obstacles)
+
+    def free(self, x: float, y: float, room: Room | None = None) -> bool:
+        """True when the robot fits at (x, y) inside ``room`` (any room when None)."""
+        rooms = [room] if room is not None else self.rooms_at(x, y)
+        inside = any(r.contains(x, y, self.inset(r)) for r in rooms)
+        return inside and self.clear_of_objects(x, y)
+
+    def segment_clear(self, a: tuple[float, float], b: tuple[float, float], skip: float = 0.0):
+        """True when the straight path a -> b keeps clear of objects (ignoring ``skip`` m at a)."""
+        length = math.dist(a, b)
+        n = max(1, int(length / self.config.sample_step))
+        for i in range(n + 1):
+            t = i / n
+            if t * length < skip:
+                continue
+            x, y = a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])
+            if not self.clear_of_objects(x, y):
+                return False
+        return True
+
+    def nearest_free(self, room: Room, x: float, y: float) -> tuple[float, float] | None:
+        """The free point of ``room`` nearest (x, y), searched on a 5 cm grid, or None."""
+        m = self.inset(room)
+        x = min(max(x, room.x0 + m), room.x1 - m)
+        y = min(max(y, room.y0 + m), room.y1 - m)
+        best, step = None, 0.05
+        for ring in range(0, 60):
+            for i in range(-ring, ring + 1):
+                for j in (-ring, ring) if abs(i) != ring else range(-ring, ring + 1):
+                    px, py = x + i * step, y + j * step
+                    if self.free(px, py, room):
+                        d = math.hypot(px - x, py - y)
+                        if best is None or d < best[0]:
+                            best = (d, (px, py))
+            if best is not None:
+                return best[1]
+        return None
+
+    # ------------------------------------------------------------ planning
+
+    def plan(
+        self, start: tuple[float, float], goals: list[tuple[float, float]]
+    ) -> list[tuple[float, float]] | None:
+        """Waypoints from ``start`` to the cheapest reachable goal (start excluded), or None."""
+        if not goals:
+            return None
+        adj = {k: dict(v) for k, v in self.edges.items()}
+        points = {k: (n.x, n.y) for k, n in self.nodes.items()}
+        points["@start"], adj["@start"] = start, {}
+        goal_keys = []
+        for i, g in enumerate(goals):
+            key = f"@goal{i}"
+            points[key], adj[key] = g, {}
+            goal_keys.append(key)
+        start_rooms = {r.name for r in self.rooms_at(*start, slack=0.15)}
+        for i, g in enumerate(goals):  # direct lines first: same room, clear segment
+            rooms = {r.name for r in self.rooms_at(*g, slack=0.05)}
+            if rooms & start_rooms and self.segment_clear(start, g, skip=self.clearance):
+                adj["@start"][f"@goal{i}"] = math.dist(start, g)
+        for key, n in self.nodes.items():
+            if n.room in start_rooms and self.segment_clear(start, (n.x, n.y), self.clearance):
+                adj["@start"][key] = math.dist(start, (n.x, n.y))
+            for i, g in enumerate(goals):
+                in_room = self.spec.room(n.room).contains(*g, -0.05)
+                if in_room and self.segment_clear((n.x, n.y), g):
+                    adj[key][f"@goal{i}"] = math.dist((n.x, n.y), g)
+        path = _dijkstra(adj, "@start", set(goal_keys))
+        return None if path is None else [points[k] for k in path[1:]]
+
+
+def _dijkstra(adj: dict[str, dict[str, float]], source: str, targets: set[str]):
+    dist, prev, heap, done = {source: 0.0}, {}, [(0.0, source)], set()
+    while heap:
+        d, u = heapq.heappop(heap)
+        if u in done:
+            continue
+        done.add(u)
+        if u in targets:
+            path = [u]
+            while path[-1] != source:
+                path.append(prev[path[-1]])
+            return path[::-1]
+        for v, w in adj.get(u, {}).items():
+            if d + w < dist.get(v, math.inf):
+                dist[v], prev[v] = d + w, u
+                heapq.heappush(heap, (d + w, v))
+    return None
+
+
+def object_approaches(graph: PlaceGraph, obj: WorldObject) -> list[tuple[float, float]]:
+    """Free points around an object from which the robot can face it at ``object_gap``."""
+    fp = footprint(obj)
+    room = graph.spec.room(obj.room)
+    out = []
+    for extra in (0.0, 0.3, 0.6, 1.0):
+        for k in range(16):
+            a = 2 * math.pi * k / 16
+            r = _reach(fp, a) + graph.clearance + graph.config.object_gap + extra
+            x, y = obj.x + r * math.cos(a), obj.y + r * math.sin(a)
+            if graph.free(x, y, room):
+                out.append((x, y))
+        if out:
+            return out
+    return out
+
+
+def _reach(fp: Footprint, angle: float) -> float:
+    """Distance from a footprint's centre to its edge along ``angle``."""
+    if fp.half is None:
+        return fp.radius
+    a = angle - fp.yaw
+    c, s = abs(math.cos(a)), abs(math.sin(a))
+    return min(fp.half[0] / c if c > 1e-9 else math.inf, fp.half[1] / s if s > 1e-9 else math.inf)
+
+
+def doorway_sides(graph: PlaceGraph, name: str) -> dict[str, tuple[float, float]]:
+    """Room name -> the approach point on that room's side of a doorway."""
+    d = next(d for d in graph.spec.doorways if d.name == name)
+    out = {}
+    for room_name in d.rooms:
+        room = graph.spec.room(room_name)
+        cx, cy = d.center
+        if d.axis == "x":  # wall runs east-west at y = line
+            sign = 1.0 if room.center[1] > d.line else -1.0
+            out[room_name] = (cx, d.line + sign * graph.config.door_standoff)
+        else:
+            sign = 1.0 if room.center[0] > d.line else -1.0
+            out[room_name] = (d.line + sign * graph.config.door_standoff, cy)
+    return out
+
+
+def build_place_graph(spec: WorldSpec, config: PlaceConfig | None = None) -> PlaceGraph:
+    """The place graph of a world (see the module docstring)."""
+    g = PlaceGraph(spec, config if config is not None else PlaceConfig())
+    g.obstacles = [footprint(o) for o in spec.objects if o.collide]
+    for room in spec.rooms:
+        p = g.nearest_free(room, *room.center)
+        if p is not None:
+            g.nodes[f"room:{room.name}"] = Node(
+                f"room:{room.name}", room.name, "room", room.name, *p
+            )
+    door_pairs = []
+    for d in spec.doorways:
+        keys = []
+        for room_name, (x, y) in doorway_sides(g, d.name).items():
+            key = f"door:{d.name}:{room_name}"
+            g.nodes[key] = Node(key, d.name, "doorway", room_name, x, y)
+            keys.append(key)
+        door_pairs.append((keys, math.dist(*[(g.nodes[k].x, g.nodes[k].y) for k in keys])))
+    g.edges = {k: {} for k in g.nodes}
+    by_room: dict[str, list[Node]] = {}
+    for n in g.nodes.values():
+        by_room.setdefault(n.room, []).append(n)
+    for members in by_room.values():
+        for i, a in enumerate(members):
+            for b in members[i + 1 :]:
+                if g.segment_clear((a.x, a.y), (b.x, b.y)):
+                    w = math.dist((a.x, a.y), (b.x, b.y))
+                    g.edges[a.key][b.key] = g.edges[b.key][a.key] = w
+    for (ka, kb), w in door_pairs:
+        g.edges[ka][kb] = g.edges[kb][ka] = w
+    return g
