@@ -15,7 +15,7 @@ from __future__ import annotations
 import re
 from dataclasses import asdict, dataclass, field
 
-from asktoact.grounding.numbers import NUMBER_WORD_PATTERN, find_number, format_number, parse_number
+from asktoact.grounding.numbers import NUMBER_WORD_PATTERN, format_number, parse_number
 
 ACTION_KINDS = ("turn", "face", "move", "goto", "photo", "stop", "cancel", "unparsed")
 SLOTS = ("direction", "angle", "distance", "traversal", "image", "confirmation", "target")
@@ -394,62 +394,18 @@ def _attributes(actions: tuple[Action, ...]) -> dict[str, str]:
 
 # ---------------------------------------------------------------- free-text answers
 
-_ANSWER_DIRECTIONS = ("left", "right", "forward", "back")
-_TRAVERSAL_ANSWERS = (
-    ("through", r"\b(?:through|thru|past|across)\b"),
-    ("into", r"\b(?:into|inside|in to|go in|enter)\b"),
-    ("to", r"\b(?:to|stop at|at it|up to|just outside|in front of)\b"),
-)
-
 
 def parse_answer(slot: str, text: object) -> str | None:
     """Turn a person's free-text answer into the slot value the grammar would extract.
 
     "left" -> direction=left, "about two feet" -> distance="2 feet", "ninety" ->
     angle="90 degrees", "the kitchen" -> target="kitchen", "yes please" -> image="yes".
-    Returns None when the answer carries no value for ``slot``.
+    Returns None when the answer carries no value for ``slot``. Never raises. (The rules live
+    in :mod:`asktoact.grounding.answers`; this name is the grammar's public entry.)
     """
-    t = normalize_text(text)
-    if not t or slot not in SLOTS:
-        return None
-    t = re.sub(r"^(?:um+|uh+|about|around|roughly|maybe|like|just|go|turn|move)\s+", "", t)
-    t = re.sub(r"^(?:about|around|roughly)\s+", "", t)
-    if slot == "direction":
-        squashed = t.replace(" ", "")
-        for word in re.split(r"\s+", t) + [squashed]:
-            word = {
-                "backward": "back",
-                "backwards": "back",
-                "ahead": "forward",
-                "forwards": "forward",
-            }.get(word, word)
-            if word in _ANSWER_DIRECTIONS:
-                return word
-            if word in COMPASS and len(word) > 2 or word in ("ne", "nw", "se", "sw"):
-                return COMPASS[word]
-        return None
-    if slot in ("angle", "distance"):
-        found = find_number(t)
-        if found is None:
-            return None
-        value = found[0]
-        if slot == "angle":
-            return f"{format_number(value)} degrees"
-        unit = _unit(m.group(1)) if (m := re.search(_UNIT, t[found[2] :])) else "feet"
-        return f"{format_number(value)} {_unit_word(value, unit)}"
-    if slot == "traversal":
-        for mode, pattern in _TRAVERSAL_ANSWERS:
-            if re.search(pattern, t):
-                return mode
-        return None
-    if slot in ("image", "confirmation"):
-        if re.search(r"\b(?:yes|yeah|yep|sure|please|correct|affirmative|do it)\b", t):
-            return "yes"
-        if re.search(r"\b(?:no|nope|don't|do not|negative)\b", t):
-            return "no"
-        return None
-    target = re.sub(r"^(?:to|into|through|the)\s+", "", t)
-    return normalize_place(target) or None
+    from asktoact.grounding.answers import parse_answer as _parse_answer
+
+    return _parse_answer(slot, text)
 
 
 # ---------------------------------------------------------------- clarification strings
