@@ -74,7 +74,9 @@ def test_attributes_cover_the_paper_slots():
     [("direction", "to the left", "left"), ("angle", "about ninety", "90 degrees"),
      ("distance", "two feet", "2 feet"), ("traversal", "stop at it", "to"),
      ("traversal", "go through it", "through"), ("image", "yes please", "yes"),
-     ("target", "the kitchen", "kitchen"), ("angle", "no idea", None)],
+     ("target", "the kitchen", "kitchen"), ("angle", "no idea", None),
+     ("direction", "north east", "northeast"), ("image", "no please", "no"),
+     ("distance", "two meters", "2 meters")],
 )  # fmt: skip
 def test_parse_answer(slot, text, value):
     assert parse_answer(slot, text) == value
