@@ -170,26 +170,29 @@ def move_clause(rng: random.Random, vague: bool) -> Clause:
     return Clause(label, text)
 
 
+def _vague_goto(rng: random.Random) -> Clause:
+    """Which doorway ("go through the doorway"), or through vs up to a named doorway."""
+    door, room = rng.choice(list(V.DOORWAYS.items()))
+    if rng.random() < 0.5:
+        text = rng.choice(["go through the doorway", "go through that door",
+                           "head through the doorway", "go through the opening"])  # fmt: skip
+        if rng.random() < 0.5:
+            return Clause("move through doorway ahead", text, "target",
+                          rng.choice(["the one in front of you", "the one ahead"]))  # fmt: skip
+        return Clause(f"move through {door}", text, "target",
+                      rng.choice([f"the {room} door", f"the {room} doorway"]))  # fmt: skip
+    mode = rng.choice(["through", "to"])
+    text = rng.choice([f"head over to the {room} doorway", f"go to the {room} door",
+                       f"make your way to the {room} doorway"])  # fmt: skip
+    answer = "go through it" if mode == "through" else rng.choice(["just up to it", "stop at it"])
+    return Clause(f"move {mode} {door}", text, "traversal", answer)
+
+
 def goto_clause(rng: random.Random, vague: bool) -> Clause:
     """Go into a room or hallway, through or to a doorway, to an object or relative landmark;
-    vague: which doorway ("go through the doorway"), or into vs up to a doorway."""
+    vague: see :func:`_vague_goto`."""
     if vague:
-        door, room = rng.choice(list(V.DOORWAYS.items()))
-        if rng.random() < 0.5:
-            text = rng.choice(["go through the doorway", "go through that door",
-                               "head through the doorway", "go through the opening"])  # fmt: skip
-            if rng.random() < 0.5:
-                return Clause("move through doorway ahead", text, "target",
-                              rng.choice(["the one in front of you", "the one ahead"]))  # fmt: skip
-            return Clause(f"move through {door}", text, "target",
-                          rng.choice([f"the {room} door", f"the {room} doorway"]))  # fmt: skip
-        mode = rng.choice(["through", "to"])
-        text = rng.choice([f"head over to the {room} doorway", f"go to the {room} door",
-                           f"make your way to the {room} doorway"])  # fmt: skip
-        answer = (
-            "go through it" if mode == "through" else rng.choice(["just up to it", "stop at it"])
-        )
-        return Clause(f"move {mode} {door}", text, "traversal", answer)
+        return _vague_goto(rng)
     kind = _pick(rng, {"room": 5, "hall": 2, "door": 3, "object": 4, "relative": 4})
     if kind in ("room", "hall"):
         place = rng.choice(list(V.ROOMS if kind == "room" else V.HALLWAYS))
