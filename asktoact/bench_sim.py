@@ -146,7 +146,8 @@ def run(args: argparse.Namespace) -> int:
     cfg = SimConfig()
     header = {"mujoco_gl": os.environ.get("MUJOCO_GL"), "timestep": cfg.timestep,
               "control_dt": cfg.control_dt, "offsamples": cfg.offsamples, "shadows": cfg.shadows,
-              "cpu_count": os.cpu_count()}  # fmt: skip
+              "cpu_count": os.cpu_count(),
+              "load_average_1min": round(os.getloadavg()[0], 2)}  # fmt: skip
     results = [measure_world(w, args) for w in worlds]
     alley = make_env("train", SimConfig(render=False))
     errors = pose_errors(alley)
@@ -155,7 +156,12 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         payload = {"settings": header, "worlds": results, "pose_errors": errors}
         print(json.dumps({**payload, "skid_steer": skid} if skid else payload, indent=2))
-        return 0
+    else:
+        _print_report(header, results, errors, skid)
+    return 0
+
+
+def _print_report(header: dict, results: list[dict], errors: list[dict], skid: dict | None) -> None:
     print("settings: " + ", ".join(f"{k}={v}" for k, v in header.items()))
     for res in results:
         raw = res["raw_mj_step_per_s"]
@@ -183,7 +189,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"\nskid-steer (wheel-ground) base, not used: turn 90 error {t['error_deg']:+.4f} deg,"
               f" sim {t['sim_seconds']} s, {t['steps_per_s']:,} steps/s;"
               f" raw mj_step {skid['raw_mj_step_per_s']:,} steps/s")  # fmt: skip
-    return 0
 
 
 # ---------------------------------------------------------------- the drive we did not choose

@@ -8,7 +8,6 @@ shadows, small offscreen buffer) are written into ``<visual>`` because they are 
 
 from __future__ import annotations
 
-import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
@@ -43,7 +42,7 @@ def build_mjcf(spec: WorldSpec, options: MjcfOptions) -> str:
     """The MJCF text of ``spec`` with the robot at the origin (reset moves it)."""
     robot = ET.parse(C.ROBOT_XML).getroot()
     root = ET.Element("mujoco", model=f"asktoact_{spec.name}")
-    ET.SubElement(root, "compiler", angle="radian", autolimits="true")
+    ET.SubElement(root, "compiler", angle="degree", autolimits="true")  # as jackal.xml
     ET.SubElement(
         root,
         "option",
@@ -104,26 +103,24 @@ def _static_world(world: ET.Element, spec: WorldSpec) -> None:
             world, "geom", name=name + box["name"], type="box", pos=_fmt(*box["center"]),
             size=_fmt(*box["half_size"]), rgba=_fmt(*box["rgba"]), **attrs,
         )  # fmt: skip
+    _ceilings_and_objects(world, spec, static)
+
+
+def _ceilings_and_objects(world: ET.Element, spec: WorldSpec, static: dict) -> None:
     for room in spec.rooms:  # ceilings: seen by the robot's cameras, hidden for the overview
-        cx_r, cy_r = room.center
+        cx, cy = room.center
         ET.SubElement(
             world, "geom", name=C.CEILING_PREFIX + room.name, type="box",
-            pos=_fmt(cx_r, cy_r, spec.wall_height + 0.01),
+            pos=_fmt(cx, cy, spec.wall_height + 0.01),
             size=_fmt((room.x1 - room.x0) / 2, (room.y1 - room.y0) / 2, 0.01),
             rgba="0.93 0.93 0.9 1", contype="0", conaffinity="0", group=str(C.GROUP_CEILING),
         )  # fmt: skip
     for obj in spec.objects:
-        attrs = dict(static)
-        if not obj.collide:
-            attrs.update(conaffinity="0")
-        if obj.shape in ("cylinder", "capsule"):
-            size = _fmt(obj.size[0], obj.size[1])
-        else:
-            size = _fmt(*obj.size)
+        attrs = dict(static, conaffinity="1" if obj.collide else "0")
         ET.SubElement(
             world, "geom", name=C.OBJECT_PREFIX + obj.name, type=obj.shape,
-            pos=_fmt(obj.x, obj.y, obj.center_z), euler=_fmt(0, 0, math.radians(obj.yaw_deg)),
-            size=size, rgba=_fmt(*obj.rgba), **attrs,
+            pos=_fmt(obj.x, obj.y, obj.center_z), euler=_fmt(0, 0, obj.yaw_deg),
+            size=_fmt(*obj.size), rgba=_fmt(*obj.rgba), **attrs,
         )  # fmt: skip
 
 

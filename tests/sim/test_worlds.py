@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import mujoco
+import numpy as np
 import pytest
 from asktoact.grounding.labels import normalize_place
 from asktoact.sim import WORLDS, SimConfig, load_world_spec, make_env
@@ -49,6 +50,10 @@ def test_model_has_every_constant_name(any_env):
     for geom in (C.COLLISION_GEOM, C.GROUND_GEOM, *C.WHEEL_GEOMS):
         assert m.geom(geom).id >= 0
     assert m.site(C.FRONT_CAMERA_SITE).id >= 0
+    for wheel in C.WHEEL_GEOMS:  # a wheel's axle (the cylinder's z axis) points along body y
+        axis = np.zeros(9)
+        mujoco.mju_quat2Mat(axis, m.geom(wheel).quat)
+        assert abs(abs(axis.reshape(3, 3)[1, 2]) - 1.0) < 1e-6
     assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     assert math.isclose(float(m.body_subtreemass[m.body(C.BASE_BODY).id]), C.MASS_KG, rel_tol=0.01)
 
