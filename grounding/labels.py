@@ -241,7 +241,9 @@ def _goto(clause: str) -> Action | None:
 
 def parse_clause(clause: str) -> Action:
     """Parse one normalised clause into an Action (``unparsed`` when nothing matches)."""
-    c = re.sub(r"^(?:then|and|and then|please|robot|ok(?:ay)?)\s+", "", clause.strip())
+    c = re.sub(
+        r"^(?:then|and|and then|please|robot|ok(?:ay)?|can you|could you)\s+", "", clause.strip()
+    )
     c = re.sub(r"^(?:mvoe|moce)\b", "move", c)  # typos in the wizard's typed text
     c = re.sub(r"\s+(?:please|now)$", "", c)
     if not c:
@@ -267,7 +269,7 @@ def parse_clause(clause: str) -> Action:
 _SPLIT = re.compile(
     r"\s*,\s*|\s+(?:and\s+)?then\s+|\s+and\s+(?=(?:turn|move|send|take|image|photo|go|face|back)\b)"
 )
-_CONNECTIVES = {"then", "and", "and then", "next"}
+_CONNECTIVES = {"then", "and", "and then", "next", "can you", "could you", "please", "robot"}
 _PHOTO_SUFFIX = re.compile(
     r"^(?P<head>.+?)\s+(?P<photo>(?:send|take)\s+(?:an?\s+)?(?:image|photo|picture))$"
 )
