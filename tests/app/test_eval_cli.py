@@ -1,0 +1,109 @@
+"""``ask-to-act eval`` end to end on a small hand-made dataset with a real TF-IDF model."""
+
+import json
+
+import pytest
+from asktoact.grounding.data import write_splits
+from asktoact.grounding.models import make_model
+
+from asktoact.cli import main
+
+TEMPLATES = [
+    ("turn left", "turn left 90 degrees"),
+    ("turn right", "turn right 90 degrees"),
+    ("turn a bit left", "turn left 45 degrees"),
+    ("go forward three feet", "move forward 3 feet"),
+    ("go forward five feet", "move forward 5 feet"),
+    ("take a picture", "send image"),
+    ("head into the kitchen", "move into kitchen"),
+    ("go through the kitchen", "move through kitchen"),
+]
+# "turn" alone is ambiguous between the turns: the model cannot be sure, a question can help.
+AMBIGUOUS = [
+    ("turn", "turn left 90 degrees"),
+    ("turn", "turn right 90 degrees"),
+    ("go forward", "move forward 3 feet"),
+]
+
+
+def _rows(split, n_copies):
+    rows = []
+    for i in range(n_copies):
+        for j, (text, label) in enumerate(TEMPLATES + AMBIGUOUS):
+            rows.append({"id": f"{split}-{i}-{j}", "instruction": text, "label": label,
+                         "file_name": f"t/{split}{i}{j}.jpg"})  # fmt: skip
+    return rows
+
+
+@pytest.fixture(scope="module")
+def setup(tmp_path_factory):
+    root = tmp_path_factory.mktemp("eval")
+    splits = {
+        "train": _rows("train", 4),
+        "validation": _rows("validation", 3),
+        "test": _rows("test", 2),
+    }
+    write_splits(root / "data", splits, {"source": "hand-made"})
+    model = make_model("tfidf")
+    model.fit(splits["train"], splits["validation"])
+    model.save(root / "model")
+    return root
+
+
+@pytest.mark.parametrize("mechanism", ["prune", "rerun"])
+@pytest.mark.parametrize("policy", ["threshold", "learned"])
+def test_eval_writes_the_report_files(setup, mechanism, policy):
+    out = setup / f"out-{mechanism}-{policy}"
+    code = main(["eval", "--model", str(setup / "model"), "--data", str(setup / "data"),
+                 "--mechanism", mechanism, "--policy", policy, "--out", str(out)])  # fmt: skip
+    assert code == 0
+    episodes = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
+    assert len(episodes) == len(_rows("test", 2))
+    keys = {"id", "instruction", "gold", "top5", "top5_probs", "margin", "entropy", "asked",
+            "question_type", "question", "answer", "final", "correct"}  # fmt: skip
+    assert keys <= set(episodes[0])
+    metrics = json.loads((out / "metrics.json").read_text())
+    for key in ("tau", "accuracy", "always_act_accuracy", "qe", "answerable_at5", "wasted_at5",
+                "ambiguity_at5", "auroc", "auprc", "sweep"):  # fmt: skip
+        assert key in metrics
+    assert len(metrics["sweep"]) == 19
+    assert metrics["accuracy"] == pytest.approx(sum(e["correct"] for e in episodes) / len(episodes))
+    assert metrics["qe"] == pytest.approx(sum(e["asked"] for e in episodes) / len(episodes))
+    asked = [e for e in episodes if e["asked"]]
+    assert all(e["question"] for e in asked) and all(
+        not e["question"] for e in episodes if not e["asked"]
+    )
+    assert (
+        "Table II" in (out / "tables.md").read_text()
+        and "not run" in (out / "tables.md").read_text()
+    )
+    assert (out / "fig2.png").read_bytes()[:4] == b"\x89PNG"
+    assert json.loads((out / "policy.json").read_text())["policy"]["name"] == policy
+
+
+def test_the_ambiguous_turns_are_asked_and_pruning_recovers_them(setup):
+    out = setup / "out-check"
+    assert main(["eval", "--model", str(setup / "model"), "--data", str(setup / "data"),
+                 "--out", str(out)]) == 0  # fmt: skip
+    metrics = json.loads((out / "metrics.json").read_text())
+    episodes = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
+    turns = [e for e in episodes if e["instruction"] == "turn"]
+    assert metrics["accuracy"] > metrics["always_act_accuracy"]
+    assert all(e["asked"] and e["question_type"] == "direction" and e["correct"] for e in turns)
+
+
+def test_eval_report_combines_runs_and_bad_input_is_an_error(setup, capsys):
+    runs = []
+    for mechanism, policy in (("prune", "threshold"), ("rerun", "learned")):
+        out = setup / f"report-{mechanism}-{policy}"
+        args = ["--mechanism", mechanism, "--policy", policy, "--out", str(out)]
+        assert (
+            main(["eval", "--model", str(setup / "model"), "--data", str(setup / "data"), *args])
+            == 0
+        )
+        runs.append(str(out))
+    assert main(["eval-report", *runs, "--out", str(setup / "combined")]) == 0
+    text = (setup / "combined" / "tables.md").read_text()
+    assert "prune, threshold" in text and "rerun, learned" in text
+    assert main(["eval", "--model", str(setup / "nope"), "--out", str(setup / "x")]) == 2
+    assert "error:" in capsys.readouterr().err
