@@ -38,9 +38,18 @@ def _from_motion(m: Motion, note: str = "") -> Outcome:
     return Outcome(m.status, reason, m.error)
 
 
+def _out_of_range(value: float, limit: float, what: str) -> Outcome | None:
+    if not math.isfinite(value) or abs(value) > limit:
+        return Outcome("unsupported", f"{what} {value} is beyond the limit of {limit}")
+    return None
+
+
 def execute_turn(env: Env, a: Action) -> Outcome:
     """Turn by ``a.degrees``: left = counter-clockwise; no direction given turns left."""
     degrees = float(a.degrees or 0.0)
+    refused = _out_of_range(degrees, env.config.max_turn_deg, "turn of degrees")
+    if refused:
+        return refused
     ambiguous = not a.direction and degrees % 180.0 != 0.0  # 180 and 360 are the same either way
     note = "direction not given: turned left" if ambiguous else ""
     sign = -1.0 if a.direction == "right" else 1.0
@@ -72,6 +81,9 @@ def execute_face(env: Env, a: Action) -> Outcome:
 def execute_move(env: Env, a: Action) -> Outcome:
     """Drive ``a.meters`` forward or back; left/right turn 90 degrees that way first."""
     meters = float(a.meters or 0.0)
+    refused = _out_of_range(meters, env.config.max_move_m, "move of metres")
+    if refused:
+        return refused
     if a.direction in ("left", "right"):
         turn = env.controller.turn(math.radians(90.0 if a.direction == "left" else -90.0))
         if turn.status != "ok":

@@ -35,6 +35,8 @@ class SimConfig:
     settle_deg: float = 0.02  # a turn stops early once this close (and nearly still)
     timeout_factor: float = 2.0  # timeout = timeout_margin_s + timeout_factor * nominal time
     timeout_margin_s: float = 2.0
+    max_turn_deg: float = 1080.0  # longer turns are refused as "unsupported" (bounded run time)
+    max_move_m: float = 100.0  # longer moves are refused as "unsupported"
     stall_seconds: float = 0.15  # in contact and not progressing this long -> "blocked"
     # logging
     trajectory_hz: float = 20.0  # trajectory samples per simulated second
@@ -54,7 +56,7 @@ class SimConfig:
         positive = (
             "linear_accel", "max_angular_speed", "angular_accel", "position_gain", "angle_gain",
             "heading_gain", "move_tolerance_m", "turn_tolerance_deg", "settle_m", "settle_deg",
-            "timeout_factor", "stall_seconds", "trajectory_hz",
+            "timeout_factor", "stall_seconds", "trajectory_hz", "max_turn_deg", "max_move_m",
         )  # fmt: skip
         for name in positive:
             if getattr(self, name) <= 0:

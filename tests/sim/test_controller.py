@@ -97,6 +97,12 @@ def test_unsupported_kinds_do_not_move(house):
         assert r.end_pose == r.start_pose
     r = house.execute([Action("face", landmark="unicorn")])
     assert r.status == "unsupported"
+    for huge in (
+        Action("turn", "left", degrees=1e9),
+        Action("move", "forward", meters=float("nan")),
+    ):
+        r = house.execute([huge])
+        assert r.status == "unsupported" and r.sim_seconds == 0.0
 
 
 def test_compound_result_shape(house):
