@@ -114,3 +114,10 @@ def test_cli_labels_parse_prints_one_json_object(capsys):
     assert out["canonical"] == "turn 180 degrees, send image"
     assert [a["kind"] for a in out["actions"]] == ["turn", "photo"]
     assert set(out) == {"raw", "canonical", "actions", "attributes"}
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.sampled_from(SLOTS + ("nonsense",)), st.one_of(st.text(max_size=80), st.none()))
+def test_parse_answer_never_raises(slot, text):
+    value = parse_answer(slot, text)
+    assert value is None or isinstance(value, str)
