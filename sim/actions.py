@@ -1,9 +1,8 @@
 """Executors of the grammar's primitive actions: one function per action kind, in one registry.
 
 Each executor takes the environment and an :class:`~asktoact.grounding.labels.Action` and
-returns an :class:`Outcome`; none raises for a motion that fails. ``goto`` answers
-``unsupported`` until grounded execution (places and path planning) replaces its entry in
-``Env.executors``.
+returns an :class:`Outcome`; none raises for a motion that fails. ``goto`` and landmark
+``face`` are grounded in :mod:`asktoact.sim.navigation` (places, path planning, landmarks).
 """
 
 from __future__ import annotations
@@ -14,10 +13,10 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
-from asktoact.grounding.labels import COMPASS_YAW_DEG, Action, normalize_place
+from asktoact.grounding.labels import COMPASS_YAW_DEG, Action
 from asktoact.sim import constants as C
 from asktoact.sim.controller import Motion
-from asktoact.sim.world import heading_to, yaw_wrap_deg
+from asktoact.sim.world import yaw_wrap_deg
 
 if TYPE_CHECKING:
     from asktoact.sim.env import Env
@@ -64,18 +63,12 @@ def _turn_to(env: Env, yaw_deg: float, note: str = "") -> Outcome:
 
 
 def execute_face(env: Env, a: Action) -> Outcome:
-    """Turn to a compass heading, or towards a named place of the world (shortest way round)."""
+    """Turn to a compass heading, or towards a landmark resolved by grounded navigation."""
     if a.heading:
         return _turn_to(env, COMPASS_YAW_DEG[a.heading])
-    key = normalize_place(a.landmark or "")
-    places = env.world.places()
-    if key not in places:
-        return Outcome(
-            "unsupported", f"no place or object called {a.landmark!r} in {env.world.name!r}"
-        )
-    x, y = places[key]
-    p = env.pose
-    return _turn_to(env, heading_to(p["x"], p["y"], x, y), f"facing {key} at ({x:.2f}, {y:.2f})")
+    from asktoact.sim.navigation import execute_face_landmark  # imports this module
+
+    return execute_face_landmark(env, a)
 
 
 def execute_move(env: Env, a: Action) -> Outcome:
@@ -113,10 +106,10 @@ def execute_cancel(env: Env, a: Action) -> Outcome:
 
 
 def execute_goto(env: Env, a: Action) -> Outcome:
-    """Not yet: going to a place needs places and path planning (grounded execution)."""
-    return Outcome(
-        "unsupported", f"goto ({a.mode} {a.target}) needs path planning, not available yet"
-    )
+    """Go to a place: resolved, planned and driven by :mod:`asktoact.sim.navigation`."""
+    from asktoact.sim.navigation import execute_goto as grounded  # imports this module
+
+    return grounded(env, a)
 
 
 def execute_unparsed(env: Env, a: Action) -> Outcome:

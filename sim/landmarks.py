@@ -166,10 +166,14 @@ def lookup(graph: PlaceGraph, text: str) -> tuple[str, str] | None:
             if key.startswith(prefix + " "):
                 rest = key[len(prefix) + 1 :]
                 hit = names.get(rest)
-                if hit and hit[0] == "object":
+                if hit and hit[0] == "object" and _object_room(graph, hit[1]) == room.name:
                     return hit
     close = difflib.get_close_matches(key, list(names), n=1, cutoff=FUZZY_CUTOFF)
     return names[close[0]] if close else None
+
+
+def _object_room(graph: PlaceGraph, name: str) -> str:
+    return next(o.room for o in graph.spec.objects if o.name == name)
 
 
 def place_target(graph: PlaceGraph, kind: str, name: str, mode: str, pose: dict) -> Target:
@@ -233,7 +237,7 @@ def pick_doorway(graph: PlaceGraph, pose: dict, text: str, want=None) -> Doorway
         return None
     sector = sector_of(text)
     ranked = sorted(cands, key=lambda d: _sector_cost(pose, d.center, sector))
-    k = 1 if re.search(r"\b(other|second|next)\b", text) and len(ranked) > 1 else 0
+    k = 1 if re.search(r"\b(other|second)\b", text) and len(ranked) > 1 else 0
     return ranked[k]
 
 
@@ -249,6 +253,8 @@ def adjacent_room_target(graph: PlaceGraph, pose: dict, text: str, hallway: bool
         return hallway is None or is_hallway(spec.room(_other_room(d, here))) == hallway
 
     d = pick_doorway(graph, pose, text, want)
+    if d is None and hallway is False:  # "into the room" from a room: any neighbour will do
+        d = pick_doorway(graph, pose, text)
     if d is None:
         kind = "hallway" if hallway else "room"
         return Unresolved(f"no {kind} next to {current_room(graph, pose).name!r} for {text!r}")

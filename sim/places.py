@@ -3,11 +3,13 @@
 A :class:`PlaceGraph` is derived from a :class:`~asktoact.sim.world.WorldSpec` (no extra data
 to keep in sync): every room gets a node at the free point nearest its centre, every doorway two
 nodes, one on each side of the opening at ``door_standoff`` metres from the wall line (so the
-robot crosses an opening square to it, never at a slant that clips a door post), and every
-object a ring of approach points around its footprint. Within a room (a convex rectangle) any
-two nodes whose straight segment keeps the robot clear of every object are connected; the two
-sides of a doorway are connected through the opening. :meth:`PlaceGraph.plan` runs Dijkstra
-from the robot's position to the cheapest of a set of goal points and returns the waypoints.
+robot crosses an opening square to it, never at a slant that clips a door post), and a lattice
+of free points fills each room so paths can bend around objects. Within a room (a convex
+rectangle) nodes whose straight segment keeps the robot clear of the room's objects are
+connected; the two sides of a doorway are connected through the opening. Objects are reached
+through a ring of approach points around their footprint (:func:`object_approaches`).
+:meth:`PlaceGraph.plan` runs Dijkstra from the robot's position to the cheapest of a set of goal
+points and shortens the result by line of sight inside each room.
 
 Clearance is the robot's turning circle (:data:`ROBOT_RADIUS`) plus ``margin``, so the robot can
 turn in place at every waypoint.
@@ -22,6 +24,7 @@ from dataclasses import dataclass, field
 from asktoact.sim import constants as C
 from asktoact.sim.world import Room, WorldObject, WorldSpec
 
+Point = tuple[float, float]
 ROBOT_RADIUS = math.hypot(*C.FOOTPRINT_HALF)  # turning circle of the collision box (m)
 HALLWAY_WORDS = ("hallway", "hall", "alley", "corridor")
 
@@ -34,9 +37,18 @@ class PlaceConfig:
     door_standoff: float = 0.6  # approach points this far from a doorway's wall line
     object_gap: float = 0.25  # stop this far (plus the robot's radius) from an object
     sample_step: float = 0.08  # spacing of clearance checks along a segment
+    lattice_step: float = 0.7  # spacing of the free-space lattice inside each room
+    link_radius: float = 2.2  # lattice nodes connect to nodes this close
 
     def __post_init__(self) -> None:
-        for name in ("margin", "door_standoff", "object_gap", "sample_step"):
+        for name in (
+            "margin",
+            "door_standoff",
+            "object_gap",
+            "sample_step",
+            "lattice_step",
+            "link_radius",
+        ):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
 
@@ -97,6 +109,7 @@ class PlaceGraph:
     nodes: dict[str, Node] = field(default_factory=dict)
     edges: dict[str, dict[str, float]] = field(default_factory=dict)
     obstacles: list[Footprint] = field(default_factory=list)
+    room_obstacles: dict[str, list[Footprint]] = field(default_factory=dict)
 
     # ------------------------------------------------------------ free space
 
@@ -113,17 +126,19 @@ class PlaceGraph:
         """Rooms whose rectangle (grown by ``slack``) contains (x, y)."""
         return [r for r in self.spec.rooms if r.contains(x, y, -slack)]
 
-    def clear_of_objects(self, x: float, y: float, extra: float = 0.0) -> bool:
-        """True when the robot at (x, y) keeps its clearance from every collidable object."""
-        return all(o.distance(x, y) >= self.clearance + extra for o in self.obstacles)
+    def clear_of_objects(self, x: float, y: float, room: str | None = None) -> bool:
+        """True when the robot at (x, y) keeps its clearance from the objects (of ``room``)."""
+        obstacles = self.obstacles if room is None else self.room_obstacles.get(room, ())
+        return all(o.distance(x, y) >= self.clearance for o in obstacles)
 
     def free(self, x: float, y: float, room: Room | None = None) -> bool:
         """True when the robot fits at (x, y) inside ``room`` (any room when None)."""
         rooms = [room] if room is not None else self.rooms_at(x, y)
-        inside = any(r.contains(x, y, self.inset(r)) for r in rooms)
-        return inside and self.clear_of_objects(x, y)
+        return any(
+            r.contains(x, y, self.inset(r)) and self.clear_of_objects(x, y, r.name) for r in rooms
+        )
 
-    def segment_clear(self, a: tuple[float, float], b: tuple[float, float], skip: float = 0.0):
+    def segment_clear(self, a: Point, b: Point, room: str | None = None, skip: float = 0.0):
         """True when the straight path a -> b keeps clear of objects (ignoring ``skip`` m at a)."""
         length = math.dist(a, b)
         n = max(1, int(length / self.config.sample_step))
@@ -132,17 +147,20 @@ class PlaceGraph:
             if t * length < skip:
                 continue
             x, y = a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])
-            if not self.clear_of_objects(x, y):
+            if not self.clear_of_objects(x, y, room):
                 return False
         return True
 
-    def nearest_free(self, room: Room, x: float, y: float) -> tuple[float, float] | None:
+    def nearest_free(self, room: Room, x: float, y: float) -> Point | None:
         """The free point of ``room`` nearest (x, y), searched on a 5 cm grid, or None."""
         m = self.inset(room)
+        if room.x1 - room.x0 <= 2 * m or room.y1 - room.y0 <= 2 * m:
+            return None
         x = min(max(x, room.x0 + m), room.x1 - m)
         y = min(max(y, room.y0 + m), room.y1 - m)
-        best, step = None, 0.05
-        for ring in range(0, 60):
+        step = 0.05
+        for ring in range(0, 80):
+            best = None
             for i in range(-ring, ring + 1):
                 for j in (-ring, ring) if abs(i) != ring else range(-ring, ring + 1):
                     px, py = x + i * step, y + j * step
@@ -156,34 +174,56 @@ class PlaceGraph:
 
     # ------------------------------------------------------------ planning
 
-    def plan(
-        self, start: tuple[float, float], goals: list[tuple[float, float]]
-    ) -> list[tuple[float, float]] | None:
+    def _links(self, p: Point, rooms: set[str], skip: float) -> dict[str, float]:
+        """Edges from a free point to the nearby (or named) nodes of its rooms."""
+        out = {}
+        for key, n in self.nodes.items():
+            d = math.dist(p, (n.x, n.y))
+            near = d <= self.config.link_radius or n.kind != "free"
+            if n.room in rooms and near and self.segment_clear(p, (n.x, n.y), n.room, skip):
+                out[key] = d
+        return out
+
+    def plan(self, start: Point, goals: list[Point]) -> list[Point] | None:
         """Waypoints from ``start`` to the cheapest reachable goal (start excluded), or None."""
         if not goals:
             return None
         adj = {k: dict(v) for k, v in self.edges.items()}
         points = {k: (n.x, n.y) for k, n in self.nodes.items()}
-        points["@start"], adj["@start"] = start, {}
-        goal_keys = []
+        start_rooms = {r.name for r in self.rooms_at(*start, slack=0.15)}
+        points["@start"] = start
+        adj["@start"] = self._links(start, start_rooms, self.clearance)
         for i, g in enumerate(goals):
             key = f"@goal{i}"
             points[key], adj[key] = g, {}
-            goal_keys.append(key)
-        start_rooms = {r.name for r in self.rooms_at(*start, slack=0.15)}
-        for i, g in enumerate(goals):  # direct lines first: same room, clear segment
             rooms = {r.name for r in self.rooms_at(*g, slack=0.05)}
-            if rooms & start_rooms and self.segment_clear(start, g, skip=self.clearance):
-                adj["@start"][f"@goal{i}"] = math.dist(start, g)
-        for key, n in self.nodes.items():
-            if n.room in start_rooms and self.segment_clear(start, (n.x, n.y), self.clearance):
-                adj["@start"][key] = math.dist(start, (n.x, n.y))
-            for i, g in enumerate(goals):
-                in_room = self.spec.room(n.room).contains(*g, -0.05)
-                if in_room and self.segment_clear((n.x, n.y), g):
-                    adj[key][f"@goal{i}"] = math.dist((n.x, n.y), g)
-        path = _dijkstra(adj, "@start", set(goal_keys))
-        return None if path is None else [points[k] for k in path[1:]]
+            for node, d in self._links(g, rooms, 0.0).items():
+                adj[node][key] = d
+            shared = rooms & start_rooms
+            if shared and self.segment_clear(start, g, next(iter(shared)), self.clearance):
+                adj["@start"][key] = math.dist(start, g)
+        path = _dijkstra(adj, "@start", {f"@goal{i}" for i in range(len(goals))})
+        if path is None:
+            return None
+        return self.smooth([points[k] for k in path])[1:]
+
+    def smooth(self, path: list[Point]) -> list[Point]:
+        """Drop waypoints that a straight segment inside one room can skip."""
+        out, i = [path[0]], 0
+        while i < len(path) - 1:
+            j = len(path) - 1
+            while j > i + 1 and not self._shortcut(path[i], path[j], self.clearance * (i == 0)):
+                j -= 1
+            out.append(path[j])
+            i = j
+        return out
+
+    def _shortcut(self, a: Point, b: Point, skip: float) -> bool:
+        for r in self.spec.rooms:
+            m = self.inset(r) - 0.02
+            if r.contains(*a, m) and r.contains(*b, m):
+                return self.segment_clear(a, b, r.name, skip)
+        return False
 
 
 def _dijkstra(adj: dict[str, dict[str, float]], source: str, targets: set[str]):
@@ -251,12 +291,18 @@ def build_place_graph(spec: WorldSpec, config: PlaceConfig | None = None) -> Pla
     """The place graph of a world (see the module docstring)."""
     g = PlaceGraph(spec, config if config is not None else PlaceConfig())
     g.obstacles = [footprint(o) for o in spec.objects if o.collide]
+    for o in spec.objects:
+        if o.collide:
+            g.room_obstacles.setdefault(o.room, []).append(footprint(o))
     for room in spec.rooms:
         p = g.nearest_free(room, *room.center)
         if p is not None:
             g.nodes[f"room:{room.name}"] = Node(
                 f"room:{room.name}", room.name, "room", room.name, *p
             )
+        for k, (x, y) in enumerate(_lattice(g, room)):
+            key = f"free:{room.name}:{k}"
+            g.nodes[key] = Node(key, room.name, "free", room.name, x, y)
     door_pairs = []
     for d in spec.doorways:
         keys = []
@@ -269,12 +315,23 @@ def build_place_graph(spec: WorldSpec, config: PlaceConfig | None = None) -> Pla
     by_room: dict[str, list[Node]] = {}
     for n in g.nodes.values():
         by_room.setdefault(n.room, []).append(n)
-    for members in by_room.values():
+    for room_name, members in by_room.items():
         for i, a in enumerate(members):
             for b in members[i + 1 :]:
-                if g.segment_clear((a.x, a.y), (b.x, b.y)):
-                    w = math.dist((a.x, a.y), (b.x, b.y))
+                w = math.dist((a.x, a.y), (b.x, b.y))
+                near = w <= g.config.link_radius or (a.kind != "free" and b.kind != "free")
+                if near and g.segment_clear((a.x, a.y), (b.x, b.y), room_name):
                     g.edges[a.key][b.key] = g.edges[b.key][a.key] = w
     for (ka, kb), w in door_pairs:
         g.edges[ka][kb] = g.edges[kb][ka] = w
     return g
+
+
+def _lattice(g: PlaceGraph, room: Room) -> list[Point]:
+    m, step = g.inset(room), g.config.lattice_step
+    nx = max(0, int((room.x1 - room.x0 - 2 * m) / step))
+    ny = max(0, int((room.y1 - room.y0 - 2 * m) / step))
+    x0 = room.center[0] - nx * step / 2
+    y0 = room.center[1] - ny * step / 2
+    pts = [(x0 + i * step, y0 + j * step) for i in range(nx + 1) for j in range(ny + 1)]
+    return [p for p in pts if g.free(*p, room)]

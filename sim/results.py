@@ -2,8 +2,9 @@
 
 Statuses: ``ok`` (done within tolerance), ``blocked`` (a wall or object stopped the motion),
 ``timeout`` (the action ran past its time limit outside tolerance), ``unsupported`` (the action
-kind, landmark or camera is not available here). A compound result's status is the first
-non-ok action status, else ``ok``.
+kind or camera is not available here), ``unresolved`` (a goto target or face landmark names
+nothing in this world, or no collision-free path reaches it). A compound result's status is
+the first non-ok action status, else ``ok``.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-STATUSES = ("ok", "blocked", "timeout", "unsupported")
+STATUSES = ("ok", "blocked", "timeout", "unsupported", "unresolved")
 
 
 def _pose_json(pose: dict) -> dict:

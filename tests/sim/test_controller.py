@@ -91,12 +91,13 @@ def test_timeout_is_reported(alley):
 
 def test_unsupported_kinds_do_not_move(house):
     house.reset(options={"start": "shoe start room"})
-    for label in ("move into the kitchen", "do a little dance"):
-        r = house.execute(label)
-        assert r.status == "unsupported"
-        assert r.end_pose == r.start_pose
-    r = house.execute([Action("face", landmark="unicorn")])
+    r = house.execute("do a little dance")
     assert r.status == "unsupported"
+    assert r.end_pose == r.start_pose
+    for action in (Action("face", landmark="unicorn"), Action("goto", mode="to", target="unicorn")):
+        r = house.execute([action])
+        assert r.status == "unresolved"  # grounded navigation (sim/navigation.py) names why
+        assert "unicorn" in r.actions[0].reason and r.end_pose == r.start_pose
     for huge in (
         Action("turn", "left", degrees=1e9),
         Action("move", "forward", meters=float("nan")),

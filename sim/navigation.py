@@ -1,0 +1,161 @@
+"""Grounded execution: ``goto`` and landmark ``face`` actions, resolved, planned and driven.
+
+``execute_goto`` resolves the target against the robot's pose and the world
+(:mod:`asktoact.sim.landmarks`), plans a path over the place graph (:mod:`asktoact.sim.places`)
+and follows it with the controller: at each waypoint turn towards the next one, then drive
+straight to it. ``execute_face_landmark`` turns towards a resolved landmark. A target that names
+nothing answers ``unresolved`` with the reason; a motion that fails answers the controller's
+status (``blocked``, ``timeout``).
+
+Labels whose clauses ran together without a comma ("move into tv hallway move to the end of
+the tv hallway", "face north move forward 3 feet") are split and run clause by clause.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import TYPE_CHECKING
+
+from asktoact.grounding.labels import Action, parse_label
+from asktoact.sim.actions import Outcome
+from asktoact.sim.landmarks import Target, Unresolved, resolve
+from asktoact.sim.places import PlaceGraph, build_place_graph
+from asktoact.sim.world import heading_to, yaw_wrap_deg
+
+if TYPE_CHECKING:
+    from asktoact.sim.env import Env
+
+MIN_SEGMENT_M = 0.03  # waypoints closer than this are skipped
+MIN_TURN_DEG = 0.5  # heading changes smaller than this are not turned
+_RUN_ON = re.compile(r"\s+(?=(?:move|turn|go|stop|face|send|take|image|photo)\b)")
+_HEADING_DISTANCE = re.compile(
+    r"^(?P<h>north|south|east|west|north ?east|north ?west|south ?east|south ?west)\s+(?P<d>.+)$"
+)
+
+
+def place_graph(env: Env) -> PlaceGraph:
+    """The place graph of ``env``'s world, built once per environment."""
+    graph = env.__dict__.get("_place_graph")
+    if graph is None or graph.spec is not env.world:
+        graph = env.__dict__["_place_graph"] = build_place_graph(env.world)
+    return graph
+
+
+def reparse(a: Action) -> list[Action] | None:
+    """The actions a run-on or misfiled goto/face target stands for, or None if it is one."""
+    text = (a.target if a.kind == "goto" else a.landmark) or ""
+    head, *rest = _RUN_ON.split(text, maxsplit=1)
+    if rest:
+        lead = f"move {a.mode} {head}" if a.kind == "goto" else f"face {head}"
+        return list(parse_label(lead).actions) + list(parse_label(rest[0]).actions)
+    if a.kind == "goto" and text.startswith("face "):
+        return list(parse_label(text).actions)
+    m = _HEADING_DISTANCE.match(text)
+    if m:
+        moves = parse_label(f"move forward {m.group('d')}").actions
+        if len(moves) == 1 and moves[0].kind == "move":
+            return [Action("face", heading=m.group("h").replace(" ", "")), moves[0]]
+    if a.kind == "goto":
+        moves = parse_label(f"move forward {text}").actions
+        if len(moves) == 1 and moves[0].kind == "move":
+            return list(moves)
+    return None
+
+
+def _run_all(env: Env, actions: list[Action]) -> Outcome:
+    notes = []
+    for action in actions:
+        out = env.executors[action.kind](env, action)
+        notes.append(f"{action.canonical()}: {out.reason or out.status}")
+        if out.status != "ok":
+            return Outcome(out.status, "; ".join(notes), out.error, out.frames)
+    return Outcome("ok", "; ".join(notes))
+
+
+def turn_to(env: Env, yaw_deg: float) -> Outcome:
+    """Turn the shortest way to a world heading."""
+    delta = yaw_wrap_deg(yaw_deg - env.pose["yaw_deg"])
+    if abs(delta) < MIN_TURN_DEG:
+        return Outcome("ok", error=delta)
+    m = env.controller.turn(math.radians(delta))
+    return Outcome(m.status, m.reason, yaw_wrap_deg(yaw_deg - env.pose["yaw_deg"]))
+
+
+def follow(env: Env, waypoints: list[tuple[float, float]]) -> Outcome:
+    """Drive through ``waypoints``: turn towards each, then straight to it."""
+    for k, (x, y) in enumerate(waypoints):
+        p = env.pose
+        dist = math.hypot(x - p["x"], y - p["y"])
+        if dist < MIN_SEGMENT_M:
+            continue
+        turned = turn_to(env, heading_to(p["x"], p["y"], x, y))
+        if turned.status != "ok":
+            return Outcome(turned.status, f"turning to waypoint {k}: {turned.reason}")
+        m = env.controller.move(dist)
+        if m.status != "ok":
+            return Outcome(m.status, f"driving to waypoint {k} ({x:.2f}, {y:.2f}): {m.reason}")
+    return Outcome("ok")
+
+
+def drive_to(env: Env, graph: PlaceGraph, t: Target) -> Outcome:
+    """Execute a resolved target: a straight drive, or a planned path and a final facing."""
+    if t.straight is not None:
+        if t.yaw_deg is not None:
+            turned = turn_to(env, t.yaw_deg)
+            if turned.status != "ok":
+                return Outcome(turned.status, f"{t.what}: {turned.reason}")
+        m = env.controller.move(t.straight) if t.straight > MIN_SEGMENT_M else None
+        status, reason = (m.status, m.reason) if m else ("ok", "")
+        return Outcome(status, "; ".join(r for r in (t.what, reason) if r), m.error if m else 0.0)
+    p = env.pose
+    start, path = (p["x"], p["y"]), []
+    if t.via:
+        leg = graph.plan(start, [t.via[0]])
+        if leg is None:
+            return Outcome("unresolved", f"no collision-free path to {t.what}")
+        path, start = leg + t.via[1:], t.via[-1]
+    leg = graph.plan(start, t.goals)
+    if leg is None:
+        return Outcome("unresolved", f"no collision-free path to {t.what}")
+    path += leg
+    out = follow(env, path)
+    if out.status == "ok" and t.face is not None:
+        q = env.pose
+        out = turn_to(env, heading_to(q["x"], q["y"], *t.face))
+    q = env.pose
+    error = math.hypot(path[-1][0] - q["x"], path[-1][1] - q["y"]) if path else 0.0
+    reason = "; ".join(r for r in (t.what, out.reason) if r)
+    return Outcome(out.status, reason, error)
+
+
+def execute_goto(env: Env, a: Action) -> Outcome:
+    """Go to a named place, a relative landmark or an object (see the module docstring)."""
+    actions = reparse(a)
+    if actions is not None:
+        return _run_all(env, actions)
+    graph = place_graph(env)
+    target = resolve(graph, a.mode or "to", a.target or "", env.pose)
+    if isinstance(target, Unresolved):
+        return Outcome("unresolved", target.reason)
+    return drive_to(env, graph, target)
+
+
+def execute_face_landmark(env: Env, a: Action) -> Outcome:
+    """Turn towards a landmark: a place, an object, a doorway or wall by its side, ..."""
+    actions = reparse(a)
+    if actions is not None:
+        return _run_all(env, actions)
+    target = resolve(place_graph(env), "to", a.landmark or "", env.pose)
+    if isinstance(target, Unresolved):
+        return Outcome("unresolved", target.reason)
+    if target.straight is not None and target.yaw_deg is not None:
+        out = turn_to(env, target.yaw_deg)
+    else:
+        point = target.face or (target.via or target.goals or [None])[0]
+        if point is None:
+            return Outcome("unresolved", f"nothing to face for {target.what}")
+        p = env.pose
+        out = turn_to(env, heading_to(p["x"], p["y"], *point))
+    out.reason = "; ".join(r for r in (f"facing {target.what}", out.reason) if r)
+    return out
