@@ -1,12 +1,13 @@
 """sim: action labels -> motion of a Jackal-like base in MuJoCo worlds, with camera frames.
 
 ``MUJOCO_GL`` defaults to ``egl`` (headless offscreen rendering) and must be set before mujoco
-is first imported, so it is set here, before any submodule imports mujoco.
+is first imported, so :mod:`asktoact.sim.gl` does it here, before any submodule imports mujoco,
+and switches rendering off instead of failing when the backend's libraries are missing.
 """
 
-import os
+from asktoact.sim.gl import import_mujoco
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+import_mujoco()
 
 from asktoact.sim.config import SimConfig  # noqa: E402
 from asktoact.sim.env import WORLDS, Env, load_world_spec, make_env  # noqa: E402

@@ -13,6 +13,7 @@ import os
 import mujoco
 import numpy as np
 from asktoact.sim import constants as C
+from asktoact.sim import gl
 
 from asktoact.errors import AskToActError
 
@@ -45,7 +46,8 @@ class FrameRenderer:
                 self._renderer = mujoco.Renderer(self.model, self.height, self.width)
             except Exception as exc:  # GL context creation fails in many backend-specific ways
                 backend = os.environ.get("MUJOCO_GL", "(unset)")
-                self.error = f"offscreen rendering unavailable (MUJOCO_GL={backend}): {exc}"
+                why = gl.GL_BACKEND_ERROR or f"{type(exc).__name__}: {exc}"
+                self.error = f"offscreen rendering unavailable (MUJOCO_GL={backend}): {why}"
         return self._renderer
 
     def render(self, data: mujoco.MjData, camera: str) -> np.ndarray:

@@ -46,3 +46,24 @@ def test_no_renderer_motion_runs_and_photo_is_unsupported():
     assert obs["frame"] is None and info["render_error"]
     assert [a.status for a in r.actions] == ["ok", "unsupported"]
     assert r.status == "unsupported" and r.frames == []
+
+
+def test_a_broken_gl_backend_leaves_motion_working():
+    """In a fresh process whose MUJOCO_GL backend cannot load (OSMesa is not installed by the
+    project), importing asktoact.sim still works, motion runs and photo says why it cannot."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import json; from asktoact.sim import make_env; e = make_env('train');"
+        "r = e.execute('turn left 30 degrees, send image');"
+        "print(json.dumps([[a.status, a.reason] for a in r.actions]))"
+    )
+    env = dict(os.environ, MUJOCO_GL="osmesa", PYOPENGL_PLATFORM="osmesa")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         timeout=120, check=True)  # fmt: skip
+    (turn, photo) = json.loads(out.stdout.strip().splitlines()[-1])
+    assert turn == ["ok", ""]
+    assert photo[0] == "ok" or (photo[0] == "unsupported" and "MUJOCO_GL" in photo[1])
