@@ -92,4 +92,3 @@ def run_fetch(args: argparse.Namespace) -> int:
     path = fetch_scout(args.dest, images=args.images)
     print(f"SCOUT corpus in {path}; next: ask-to-act data build --scout-root {path} --out DIR")
     return 0
-
