@@ -115,3 +115,23 @@ def test_compound_result_shape(house):
     assert d["actions"][0]["end_pose"] == d["actions"][1]["start_pose"]
     ts = [s["t"] for s in r.trajectory]
     assert ts == sorted(ts) and len(ts) >= 10 * r.sim_seconds  # ~20 Hz samples
+
+
+def test_bad_execute_input_is_a_clear_error(house):
+    from asktoact.errors import AskToActError
+
+    with pytest.raises(AskToActError, match="label string"):
+        house.execute(42)
+    with pytest.raises(AskToActError, match="reset options"):
+        house.reset(options={"teleport": True})
+
+
+def test_result_dict_is_json_ready(house):
+    import json
+
+    house.reset()
+    r = house.execute("move forward 2 feet, send image")
+    d = json.loads(json.dumps(r.to_dict(trajectory=True)))
+    assert d["label"] == "move forward 2 feet, send image"
+    assert d["trajectory"][0]["t"] <= d["trajectory"][-1]["t"]
+    assert set(d["trajectory"][0]) == {"t", "x", "y", "yaw_deg"}
