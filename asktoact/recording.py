@@ -8,7 +8,7 @@ writes one ``.rrd`` (``recordings/<name>.rrd``) holding every episode of the run
 - ``world/...`` the static floor plan (walls, doorways, objects, floors) as 3D boxes, the robot
   as a transform over sim time with its body and heading arrow, and each episode's trajectory;
 - ``camera/command`` the command-time frame, ``camera/after`` the frame after the action;
-- ``dialogue/...`` text log lines: command, question, answer, action, status;
+- ``dialogue`` text log lines, in order: command, question, answer, action, status;
 - ``candidates/probs`` the top-k probabilities as a bar chart and ``candidates/table`` the same
   candidates with their labels (bar charts carry no labels);
 - ``signals/{margin,entropy,tau,asked}`` scalars;
@@ -54,12 +54,7 @@ ROBOT_HEADING = "world/robot/heading"
 TRAJECTORY = "world/trajectory"
 CAMERA_COMMAND = "camera/command"
 CAMERA_AFTER = "camera/after"
-DIALOGUE = "dialogue"
-DIALOGUE_COMMAND = "dialogue/command"
-DIALOGUE_QUESTION = "dialogue/question"
-DIALOGUE_ANSWER = "dialogue/answer"
-DIALOGUE_ACTION = "dialogue/action"
-DIALOGUE_STATUS = "dialogue/status"
+DIALOGUE = "dialogue"  # one entity, so lines at the same time keep the order they were said
 CANDIDATES = "candidates"
 CANDIDATES_PROBS = "candidates/probs"
 CANDIDATES_TABLE = "candidates/table"
@@ -238,7 +233,7 @@ class Recorder:
         """Start episode ``index`` at the current sim time: the command and its frame."""
         self.episode = int(index)
         self._at(0.0)
-        self.stream.log(DIALOGUE_COMMAND, rr.TextLog(f"[{index}] command: {command}", level="INFO"))
+        self.stream.log(DIALOGUE, rr.TextLog(f"[{index}] command: {command}", level="INFO"))
         if frame is not None:
             self._log_image(CAMERA_COMMAND, frame)
         if pose is not None:
@@ -270,18 +265,16 @@ class Recorder:
         self.stream.log(SIGNAL_ASKED, rr.Scalars(1.0 if asked else 0.0))
         if asked and question:
             where = f" [{slot}]" if slot else ""
-            self.stream.log(
-                DIALOGUE_QUESTION, rr.TextLog(f"robot asks{where}: {question}", level="INFO")
-            )
+            self.stream.log(DIALOGUE, rr.TextLog(f"robot asks{where}: {question}", level="INFO"))
 
     def log_answer(self, text: str | None, value: str | None) -> None:
         """The answer as given and the slot value the grammar read from it."""
         shown = "(no answer)" if not text else text
-        self.stream.log(DIALOGUE_ANSWER, rr.TextLog(f"answer: {shown} -> {value}", level="INFO"))
+        self.stream.log(DIALOGUE, rr.TextLog(f"answer: {shown} -> {value}", level="INFO"))
 
     def log_action(self, label: str) -> None:
         """The final label the controller executes."""
-        self.stream.log(DIALOGUE_ACTION, rr.TextLog(f"action: {label}", level="INFO"))
+        self.stream.log(DIALOGUE, rr.TextLog(f"action: {label}", level="INFO"))
 
     def log_execution(self, result: dict, frame: np.ndarray | None = None) -> float:
         """The executed motion (trajectory, poses over sim time, after-frame) and its status.
@@ -290,10 +283,13 @@ class Recorder:
         episode's sim seconds; the next episode starts after them.
         """
         traj = list(result.get("trajectory") or [])
+        t0 = float(traj[0].get("t", 0.0)) if traj else 0.0  # env time at the start of the motion
         for point in _downsample(traj, int(self.config.max_pose_samples)):
-            self._at(float(point.get("t", 0.0)))
+            self._at(float(point.get("t", 0.0)) - t0)
             self._log_pose(point)
-        duration = float(result.get("sim_seconds") or (traj[-1].get("t", 0.0) if traj else 0.0))
+        duration = float(
+            result.get("sim_seconds") or (traj[-1].get("t", 0.0) - t0 if traj else 0.0)
+        )
         self._at(duration)
         if traj:
             strip = [(float(p["x"]), float(p["y"]), 0.02) for p in traj]
@@ -306,7 +302,7 @@ class Recorder:
             self._log_image(CAMERA_AFTER, frame)
         status = str(result.get("status", "unknown"))
         level = STATUS_LEVEL.get(status, "WARN")
-        self.stream.log(DIALOGUE_STATUS, rr.TextLog(f"status: {status}", level=level))
+        self.stream.log(DIALOGUE, rr.TextLog(f"status: {status}", level=level))
         return duration
 
     def end_episode(self, record: dict, duration: float) -> None:

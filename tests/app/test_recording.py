@@ -54,20 +54,26 @@ def test_entities_and_values_read_back(written):
     _, data = written
     for path in (R.WORLD_PARTS["wall"], R.WORLD_PARTS["object"], R.ROBOT, R.TRAJECTORY,
                  R.CAMERA_COMMAND, R.CAMERA_AFTER, R.CANDIDATES_PROBS, R.CANDIDATES_TABLE,
-                 R.SIGNAL_MARGIN, R.SIGNAL_TAU, R.DIALOGUE_QUESTION, R.EPISODE_RECORD):  # fmt: skip
+                 R.SIGNAL_MARGIN, R.SIGNAL_TAU, R.DIALOGUE, R.EPISODE_RECORD):  # fmt: skip
         assert path in data, f"{path} missing; have {sorted(data)}"
     assert data[R.WORLD_PARTS["wall"]][0]["static"]
     assert data[R.WORLD_PARTS["object"]][0]["Boxes3D:labels"] == ["shoe"]
-    commands = [r["TextLog:text"][0] for r in data[R.DIALOGUE_COMMAND]]
-    assert commands == ["[0] command: turn a bit left", "[1] command: turn a bit left"]
+    lines = [r["TextLog:text"][0] for r in data[R.DIALOGUE] if r["episode"] == 0]
+    assert [line.split(":")[0] for line in lines] == [
+        "[0] command",
+        "robot asks [angle]",
+        "answer",
+        "action",
+        "status",
+    ]  # in the order said
+    assert lines[0] == "[0] command: turn a bit left" and "How far should I turn?" in lines[1]
+    assert lines[2] == "answer: about forty five -> 45 degrees"
+    assert lines[3] == "action: turn left 45 degrees" and lines[4] == "status: ok"
     bars = data[R.CANDIDATES_PROBS]
     assert [r["episode"] for r in bars] == [0, 1]
     assert np.allclose(bars[0]["BarChart:values"][0]["buffer"], [0.55, 0.30], atol=1e-6)
     assert "turn left 90 degrees" in data[R.CANDIDATES_TABLE][0]["TextDocument:text"][0]
     assert data[R.SIGNAL_TAU][0]["Scalars:scalars"] == [pytest.approx(0.4)]
-    assert "How far should I turn?" in data[R.DIALOGUE_QUESTION][0]["TextLog:text"][0]
-    assert "45 degrees" in data[R.DIALOGUE_ANSWER][0]["TextLog:text"][0]
-    assert data[R.DIALOGUE_ACTION][1]["TextLog:text"] == ["action: turn left 45 degrees"]
 
 
 def test_image_size_and_pose_moves(written):
@@ -83,7 +89,7 @@ def test_image_size_and_pose_moves(written):
 
 def test_sim_time_runs_on_across_episodes(written):
     _, data = written
-    starts = [r["sim_time"] for r in data[R.DIALOGUE_COMMAND]]
+    starts = [r["sim_time"] for r in data[R.DIALOGUE] if "command:" in r["TextLog:text"][0]]
     assert starts[0] == 0.0 and starts[1] >= 1.0  # episode 1 starts after episode 0's second
     assert all(r["episode"] == 1 for r in data[R.ROBOT] if r["sim_time"] > starts[1])
 

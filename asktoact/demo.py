@@ -1,0 +1,146 @@
+"""The demo: a small cached model, a scripted set of episodes in the ``main`` world, and the
+interactive loop; all through :class:`~asktoact.runner.EpisodeRunner`.
+
+Without ``--model`` the demo trains a small TF-IDF model on the embedded data once and caches it
+under ``$ASKTOACT_CACHE`` (default ``~/.cache/ask-to-act``); a cache that does not load (an
+interrupted write, a changed format) is deleted and trained again.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import sys
+import tempfile
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+from asktoact.errors import AskToActError
+from asktoact.runner import EpisodeSpec
+
+DEMO_MODEL_CONFIG = {"word_ngrams": (1, 2), "char_ngrams": (0, 0), "max_iter": 300}
+"""Word n-grams only: trains in well under a minute on two busy cores."""
+DEMO_TAU = 0.5
+DEMO_START = "kitchen hallway"  # facing east down five metres of open hallway
+
+_PERSON = {"direction": "left", "angle": "about forty five", "distance": "two meters, please",
+           "image": "yes please", "confirmation": "yes"}  # fmt: skip
+DEMO_EPISODES: tuple[EpisodeSpec, ...] = (
+    EpisodeSpec("go straight three feet", "move forward 3 feet", _PERSON, DEMO_START, "act-move"),
+    EpisodeSpec("please take a photo", "send image", _PERSON, id="act-photo"),
+    EpisodeSpec("move forward a bit", "move forward 2 meters", _PERSON, id="ask-distance"),
+    EpisodeSpec("turn a little", "turn left 45 degrees", _PERSON, id="ask-direction"),
+    EpisodeSpec("can you turn to face south please", "turn to face south", _PERSON, id="act-face"),
+    EpisodeSpec("turn to your right 90 degrees", "turn right 90 degrees", _PERSON, id="act-turn"),
+)
+"""A short scripted run that acts on clear commands and asks on vague ones; the answers are a
+person's words, read through the grammar."""
+
+
+# ---------------------------------------------------------------- the cached model
+
+
+def cache_root() -> Path:
+    """``$ASKTOACT_CACHE`` or ``~/.cache/ask-to-act``."""
+    env = os.environ.get("ASKTOACT_CACHE")
+    return Path(env).expanduser() if env else Path.home() / ".cache" / "ask-to-act"
+
+
+def _cache_key(seed: int) -> str:
+    blob = json.dumps({"config": DEMO_MODEL_CONFIG, "data": "embedded", "seed": seed, "v": 1},
+                      sort_keys=True)  # fmt: skip
+    return hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+
+def demo_model(seed: int = 42, log: Callable[[str], None] = print):
+    """The demo's TF-IDF model: loaded from the cache, or trained on the embedded data."""
+    folder = cache_root() / f"demo-tfidf-{_cache_key(seed)}"
+    return cached_model(folder, lambda: _train_demo_model(seed, log), log)
+
+
+def cached_model(folder: Path, train: Callable[[], object], log: Callable[[str], None] = print):
+    """Load the model saved at ``folder``; when it is missing or does not load, ``train()`` one
+    and save it there (into a temporary folder renamed into place, so a crash leaves no half
+    model). A cache that cannot be written is reported and skipped."""
+    from asktoact.grounding.models import load_model
+
+    folder = Path(folder)
+    if folder.exists():
+        try:
+            return load_model(folder)
+        except Exception as exc:  # a corrupt cache is rebuilt, never fatal
+            log(f"demo: cached model at {folder} does not load ({exc}); training again")
+            shutil.rmtree(folder, ignore_errors=True)
+    model = train()
+    try:
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=folder.name + ".", dir=folder.parent))
+        model.save(tmp)
+        shutil.rmtree(folder, ignore_errors=True)
+        os.replace(tmp, folder)
+    except OSError as exc:
+        log(f"demo: could not cache the model under {folder.parent} ({exc}); continuing")
+    return model
+
+
+def _train_demo_model(seed: int, log: Callable[[str], None]):
+    from asktoact.grounding.data import load_splits
+    from asktoact.grounding.models import make_model
+
+    log("demo: training a small TF-IDF model on the embedded data (once; cached after)")
+    splits = load_splits("embedded", seed=seed)
+    model = make_model("tfidf", dict(DEMO_MODEL_CONFIG, seed=seed))
+    return model.fit(splits["train"], splits["validation"])
+
+
+def load_or_demo_model(model_dir: str | None, log: Callable[[str], None] = print):
+    """``--model DIR`` when given, else the cached demo model."""
+    if model_dir is None:
+        return demo_model(log=log)
+    from asktoact.grounding.models import load_model
+
+    return load_model(model_dir)
+
+
+def make_agent(policy_path: str | None, tau: float | None, mechanism: str | None):
+    """The AskToAct agent: from ``policy.json`` when given (``ask-to-act eval`` writes it),
+    else a margin threshold; ``tau`` / ``mechanism`` override either."""
+    from asktoact.policy import AskToAct, ThresholdPolicy, load_agent
+
+    if policy_path is not None:
+        agent = load_agent(policy_path)
+    else:
+        agent = AskToAct(policy=ThresholdPolicy(DEMO_TAU), mechanism="prune", k=5)
+    if tau is not None:
+        if not 0.0 <= tau <= 1.0:
+            raise AskToActError(f"--tau must lie in [0, 1], got {tau}")
+        agent.policy.tau = float(tau)
+    if mechanism is not None:
+        agent.mechanism = mechanism
+    return agent
+
+
+# ---------------------------------------------------------------- interactive input
+
+
+def terminal_commands(read: Callable[[str], str] = input, write=print) -> Iterator[EpisodeSpec]:
+    """Commands typed at the terminal, one per line, until end of input or ``quit``."""
+    write("Type a command for the robot (empty line skips, 'quit' or Ctrl-D ends).")
+    while True:
+        try:
+            line = read("command> ")
+        except EOFError:
+            write("")
+            return
+        line = line.strip()
+        if line.lower() in ("quit", "exit", "q"):
+            return
+        if line:
+            yield EpisodeSpec(line, id=f"typed-{abs(hash(line)) % 10_000:04d}")
+
+
+def stdin_is_terminal() -> bool:
+    """Whether stdin is an interactive terminal."""
+    return sys.stdin is not None and sys.stdin.isatty()

@@ -1,0 +1,294 @@
+"""The episode runner: the one place where grounding, the ask policy and the simulator meet.
+
+One episode::
+
+    command (+ command-time frame) -> classifier p(label | command, frame)
+      -> AskToAct.decide (act now, or one question)
+      -> answer (oracle | scripted | a person at the keyboard) -> slot value via the grammar
+      -> AskToAct.resolve -> final label -> Env.execute -> EpisodeResult
+
+Scripted evaluation (``ask-to-act run``), the demo and interactive use are this same
+:class:`EpisodeRunner` with a different answer source and output. Every episode can be logged to
+a Rerun recording through :class:`~asktoact.recording.Recorder`.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from asktoact.grounding.labels import canonicalize, parse_answer
+from asktoact.policy import oracle_answer
+
+
+@dataclass
+class EpisodeSpec:
+    """One command to run: what was said, and optionally the gold label, answer and start."""
+
+    instruction: str
+    gold_label: str | None = None  # for the oracle and for scoring
+    answer: str | dict[str, str] | None = None  # scripted reply: one text, or slot -> text
+    start: str | None = None  # start place or room; None continues from the current pose
+    id: str = ""
+
+    def __post_init__(self):
+        if not isinstance(self.instruction, str) or not self.instruction.strip():
+            raise ValueError("an episode needs a non-empty instruction")
+
+
+@dataclass
+class Answer:
+    """A reply to a question: the words as given and the slot value the grammar read."""
+
+    text: str | None
+    value: str | None  # None: no usable answer (the top-1 stays)
+
+
+# ---------------------------------------------------------------- answer sources
+
+
+class OracleAnswers:
+    """The gold label answers (policy.oracle_answer); needs ``gold_label`` on every episode."""
+
+    name = "oracle"
+
+    def answer(self, question, spec: EpisodeSpec) -> Answer:
+        """The oracle's slot value, as text and value."""
+        if spec.gold_label is None:
+            return Answer(None, None)
+        value = oracle_answer(question, spec.gold_label)
+        return Answer(value, value)
+
+
+class ScriptedAnswers:
+    """The episode's own scripted words, read through the grammar like a person's reply."""
+
+    name = "scripted"
+
+    def answer(self, question, spec: EpisodeSpec) -> Answer:
+        """The scripted text for the asked slot (or the one text), parsed into a slot value."""
+        text = spec.answer.get(question.slot) if isinstance(spec.answer, dict) else spec.answer
+        return Answer(text, parse_person_answer(question, text))
+
+
+class KeyboardAnswers:
+    """A person at the keyboard: the question is printed, the reply read from ``read``."""
+
+    name = "person"
+
+    def __init__(self, read: Callable[[str], str] = input, write: Callable[[str], None] = print):
+        self.read, self.write = read, write
+
+    def answer(self, question, spec: EpisodeSpec) -> Answer:
+        """Ask in words, read one line (end of input is no answer), parse it."""
+        hint = f" ({' / '.join(question.options)})" if question.options else ""
+        try:
+            text = self.read(f"robot: {question.text}{hint}\nyou> ")
+        except EOFError:
+            return Answer(None, None)
+        value = parse_person_answer(question, text)
+        if value is None and text.strip():
+            self.write(
+                f"robot: I could not read a {question.slot} from that; I'll go with my best guess."
+            )
+        return Answer(text, value)
+
+
+ANSWER_SOURCES: dict[str, type] = {
+    "oracle": OracleAnswers,
+    "scripted": ScriptedAnswers,
+    "person": KeyboardAnswers,
+}
+
+
+def parse_person_answer(question, text: str | None) -> str | None:
+    """A free-text reply -> the slot value (``"about two feet"`` -> ``"2 feet"``), or None."""
+    if not text or not text.strip():
+        return None
+    if question.proposed is not None:  # "Do you want me to ...?" reads yes / no
+        return parse_answer("confirmation", text)
+    return parse_answer(question.slot, text)
+
+
+# ---------------------------------------------------------------- results
+
+
+@dataclass
+class EpisodeResult:
+    """Everything one episode decided and did (JSON-ready through :meth:`to_dict`)."""
+
+    index: int
+    id: str
+    instruction: str
+    gold_label: str | None
+    top_labels: list[str]
+    top_probs: list[float]
+    margin: float
+    entropy: float
+    tau: float
+    asked: bool
+    question: dict | None
+    answer_text: str | None
+    answer_value: str | None
+    final_label: str
+    correct: bool | None  # final label == gold (canonical); None without a gold label
+    status: str  # execution status: ok | blocked | timeout | unsupported
+    start_pose: dict
+    end_pose: dict
+    sim_seconds: float
+    seconds: dict = field(default_factory=dict)  # wall time per stage
+
+    def to_dict(self) -> dict:
+        """The record as plain JSON-ready data."""
+        return asdict(self)
+
+    def line(self) -> str:
+        """One printed line: command -> asked? question / answer -> action -> status."""
+        if self.asked and self.question:
+            said = self.answer_text if self.answer_text else "(no answer)"
+            ask = f"ask: {self.question['text']} / {said!r} -> {self.answer_value}"
+        else:
+            ask = f"act (margin {self.margin:.2f} >= tau {self.tau:.2f})"
+        return (
+            f"[{self.index}] {self.instruction!r} -> {ask} -> {self.final_label!r} -> {self.status}"
+        )
+
+
+# ---------------------------------------------------------------- the runner
+
+
+@dataclass
+class RunnerConfig:
+    """How episodes run."""
+
+    seed: int = 0  # reset seed of every episode
+    use_frames: bool = True  # give the command-time frame to models that read images
+    record_frames: bool = True  # log command-time and after-action frames
+
+
+class EpisodeRunner:
+    """Runs episodes through model -> agent -> answers -> env, logging each to ``recorder``."""
+
+    def __init__(
+        self, model, agent, env, answers, recorder=None, config: RunnerConfig | None = None
+    ):
+        self.model, self.agent, self.env = model, agent, env
+        self.answers, self.recorder = answers, recorder
+        self.config = config if config is not None else RunnerConfig()
+        self.classes = list(model.classes_)
+        self.count = 0
+        if recorder is not None:
+            recorder.log_world(env.world.boxes())
+
+    def _frame(self) -> np.ndarray | None:
+        try:
+            return self.env.render("front")
+        except Exception:  # no GL context: text-only episodes still run
+            return None
+
+    def _probs(self, text: str, frame: np.ndarray | None) -> np.ndarray:
+        images = (
+            [frame] if frame is not None and getattr(self.model, "uses_images", False) else None
+        )
+        return np.asarray(self.model.predict_proba([text], images=images), dtype=np.float64)[0]
+
+    def run(self, spec: EpisodeSpec) -> EpisodeResult:
+        """Run one episode and return its result."""
+        t = {"start": time.perf_counter()}
+        index, self.count = self.count, self.count + 1
+        if spec.start is not None:
+            self.env.reset(seed=self.config.seed, options={"start": spec.start})
+        frame = self._frame() if (self.config.use_frames or self.config.record_frames) else None
+        probs = self._probs(spec.instruction, frame if self.config.use_frames else None)
+        t["grounding"] = time.perf_counter()
+        decision = self.agent.decide(probs, self.classes, spec.instruction)
+        answer = Answer(None, None)
+        if decision.asked:
+            answer = self.answers.answer(decision.question, spec)
+        t["answer"] = time.perf_counter()
+        resolution = self.agent.resolve(
+            decision, answer.value, rerun=lambda text: self._probs(text, frame)
+        )
+        t["policy"] = time.perf_counter()
+        self._log_before(index, spec, decision, answer, resolution.final, frame)
+        t["log_before"] = time.perf_counter()
+        executed = self.env.execute(resolution.final)
+        t["execute"] = time.perf_counter()
+        result = self._result(index, spec, decision, answer, resolution.final, executed)
+        self._log_after(result, executed)
+        t["end"] = time.perf_counter()
+        result.seconds = _stage_seconds(t)
+        return result
+
+    def run_all(self, specs: Iterable[EpisodeSpec], on_result=None) -> list[EpisodeResult]:
+        """Run episodes in order; ``on_result(result)`` is called after each."""
+        results = []
+        for spec in specs:
+            results.append(self.run(spec))
+            if on_result is not None:
+                on_result(results[-1])
+        return results
+
+    # ------------------------------------------------------------ logging and records
+    def _log_before(self, index, spec, decision, answer, final, frame) -> None:
+        rec = self.recorder
+        if rec is None:
+            return
+        rec.begin_episode(index, spec.instruction, frame if self.config.record_frames else None,
+                          pose=self.env.pose)  # fmt: skip
+        rec.log_candidates(decision.top_labels, decision.top_probs, decision.margin,
+                           decision.entropy, self._tau())  # fmt: skip
+        q = decision.question
+        rec.log_decision(decision.asked, q.text if q else None, q.slot if q else None)
+        if decision.asked:
+            rec.log_answer(answer.text, answer.value)
+        rec.log_action(final)
+
+    def _log_after(self, result: EpisodeResult, executed) -> None:
+        if self.recorder is None:
+            return
+        after = self._frame() if self.config.record_frames else None
+        record = executed.to_dict(trajectory=True)
+        duration = self.recorder.log_execution(record, after)
+        self.recorder.end_episode(result.to_dict(), duration)
+
+    def _tau(self) -> float:
+        return float(getattr(self.agent.policy, "tau", float("nan")))
+
+    def _result(self, index, spec, decision, answer, final, executed) -> EpisodeResult:
+        gold = spec.gold_label
+        return EpisodeResult(
+            index=index, id=spec.id or str(index), instruction=spec.instruction, gold_label=gold,
+            top_labels=list(decision.top_labels), top_probs=[float(p) for p in decision.top_probs],
+            margin=float(decision.margin), entropy=float(decision.entropy), tau=self._tau(),
+            asked=bool(decision.asked),
+            question=decision.question.to_dict() if decision.question else None,
+            answer_text=answer.text, answer_value=answer.value, final_label=final,
+            correct=None if gold is None else canonicalize(final) == canonicalize(gold),
+            status=executed.status, start_pose=dict(executed.start_pose),
+            end_pose=dict(executed.end_pose), sim_seconds=float(executed.sim_seconds),
+        )  # fmt: skip
+
+
+def _stage_seconds(t: dict) -> dict:
+    """Wall seconds per stage from the stage timestamps."""
+    keys = list(t)
+    out = {k: round(t[k] - t[p], 6) for p, k in zip(keys, keys[1:], strict=False) if k != "end"}
+    out["log_after"] = round(t["end"] - t["execute"], 6)
+    out["logging"] = round(out.get("log_before", 0.0) + out["log_after"], 6)
+    out["total"] = round(t["end"] - t["start"], 6)
+    return out
+
+
+def specs_from_rows(rows: Iterable[dict], start: str | None = None) -> list[EpisodeSpec]:
+    """Episodes from dataset rows (instruction, gold label; the commander's answer when given)."""
+    out = []
+    for row in rows:
+        answer = row.get("commander_answer") or None
+        out.append(
+            EpisodeSpec(row["instruction"], row.get("label"), answer, start, str(row.get("id", "")))
+        )
+    return out

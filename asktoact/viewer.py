@@ -1,0 +1,188 @@
+"""Rerun viewer processes for a finished recording: the web viewer, and headless screenshots.
+
+Both run the ``rerun`` CLI of the installed rerun-sdk bound to 127.0.0.1, with usage-data
+collection off, in their own process group so that stopping one stops the viewer binary that
+the ``rerun`` wrapper script starts, not only the wrapper.
+
+- :class:`WebViewerServer` serves an ``.rrd`` in the web viewer
+  (``rerun --serve-web --bind 127.0.0.1``); its :attr:`~WebViewerServer.url` opens it.
+- :func:`screenshot_recording` opens an ``.rrd`` in a headless native viewer
+  (``rerun --headless``, software Vulkan from Mesa is enough) and saves the whole window and each
+  view of the blueprint as PNG through ``rerun.experimental.ViewerClient``.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import signal
+import socket
+import subprocess
+import time
+import urllib.request
+from pathlib import Path
+from urllib.parse import quote
+
+from asktoact.errors import AskToActError
+
+TOAST_SECONDS = 8.0  # the viewer's start-up notifications cover part of the window this long
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that is free right now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _rerun_cli() -> str:
+    exe = shutil.which("rerun")
+    if exe is None:
+        raise AskToActError("the `rerun` command of rerun-sdk is not on PATH")
+    return exe
+
+
+def _env() -> dict[str, str]:
+    return {**os.environ, "RERUN_ANALYTICS": "false"}
+
+
+class _Process:
+    """A ``rerun`` CLI process in its own process group; stopped on exit."""
+
+    def __init__(self, args: list[str], log_path: str | Path | None = None):
+        self.log = open(log_path, "w") if log_path else subprocess.DEVNULL  # noqa: SIM115
+        self.proc = subprocess.Popen(
+            [_rerun_cli(), *args],
+            env=_env(),
+            stdout=self.log,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
+
+    def alive(self) -> bool:
+        """Whether the process still runs."""
+        return self.proc.poll() is None
+
+    def stop(self) -> None:
+        """Stop the whole process group (wrapper and viewer binary) and wait for it."""
+        if self.alive():
+            try:
+                os.killpg(self.proc.pid, signal.SIGTERM)
+                self.proc.wait(timeout=10)
+            except (ProcessLookupError, subprocess.TimeoutExpired):
+                try:
+                    os.killpg(self.proc.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                self.proc.wait(timeout=10)
+        if self.log is not subprocess.DEVNULL:
+            self.log.close()
+
+
+class WebViewerServer:
+    """Serve one ``.rrd`` in the Rerun web viewer on 127.0.0.1 (a context manager)."""
+
+    def __init__(self, rrd: str | Path, web_port: int | None = None, grpc_port: int | None = None,
+                 log_path: str | Path | None = None):  # fmt: skip
+        if not Path(rrd).is_file():
+            raise AskToActError(f"recording not found: {rrd}")
+        self.web_port = web_port or free_port()
+        self.grpc_port = grpc_port or free_port()
+        self.rrd = str(rrd)
+        self.log_path = log_path
+        self.process: _Process | None = None
+
+    @property
+    def url(self) -> str:
+        """The page that opens the served recording (WebGL renderer)."""
+        grpc = quote(f"rerun+http://127.0.0.1:{self.grpc_port}/proxy", safe="")
+        return f"http://127.0.0.1:{self.web_port}/?url={grpc}&renderer=webgl"
+
+    def start(self, timeout: float = 30.0) -> WebViewerServer:
+        """Start the server and wait until its page answers."""
+        args = ["--serve-web", "--bind", "127.0.0.1", "--web-viewer-port", str(self.web_port),
+                "--port", str(self.grpc_port), self.rrd]  # fmt: skip
+        self.process = _Process(args, self.log_path)
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if not self.process.alive():
+                raise AskToActError("the rerun web viewer server exited at start")
+            try:
+                with urllib.request.urlopen(f"http://127.0.0.1:{self.web_port}/", timeout=2) as r:
+                    if r.status == 200:
+                        return self
+            except OSError:
+                time.sleep(0.2)
+        self.stop()
+        raise AskToActError(f"the rerun web viewer did not answer within {timeout:.0f} s")
+
+    def stop(self) -> None:
+        """Stop the server."""
+        if self.process is not None:
+            self.process.stop()
+            self.process = None
+
+    def __enter__(self) -> WebViewerServer:
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
+def _connect(port: int, process: _Process, timeout: float):
+    from rerun.experimental import ViewerClient
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if not process.alive():
+            raise AskToActError("the headless rerun viewer exited at start (is Vulkan installed?)")
+        try:
+            client = ViewerClient.connect(f"rerun+http://127.0.0.1:{port}/proxy")
+            client.get_state()
+            return client
+        except (ConnectionError, RuntimeError, TimeoutError):
+            time.sleep(0.2)
+    raise AskToActError(f"the headless rerun viewer did not answer within {timeout:.0f} s")
+
+
+def _slug(name: str) -> str:
+    return re.sub(r"[^a-z0-9]+", "-", name.lower()).strip("-") or "view"
+
+
+def screenshot_recording(rrd: str | Path, out_png: str | Path, *, timeline: str | None = None,
+                         time_s: float | None = None, sequence: int | None = None,
+                         size: str = "1600x900", views: bool = True) -> dict[str, Path]:  # fmt: skip
+    """Open ``rrd`` in a headless viewer and save PNG screenshots.
+
+    Saves the whole viewer at ``out_png`` and, with ``views``, each view of the blueprint at
+    ``<stem>-<view name>.png``; the cursor goes to ``time_s`` (a duration timeline) or
+    ``sequence`` on ``timeline`` first. Returns {"viewer" | view name: path}.
+    """
+    rrd, out_png = Path(rrd).resolve(), Path(out_png).resolve()
+    if not rrd.is_file():
+        raise AskToActError(f"recording not found: {rrd}")
+    out_png.parent.mkdir(parents=True, exist_ok=True)
+    port = free_port()
+    proc = _Process(["--headless", "--bind", "127.0.0.1", "--port", str(port),
+                     "--hide-welcome-screen", "--window-size", size])  # fmt: skip
+    try:
+        client = _connect(port, proc, timeout=30.0)
+        client.open(str(rrd))
+        if timeline is not None and time_s is not None:
+            client.set_time(timeline, duration=float(time_s), play_state="paused")
+        elif timeline is not None and sequence is not None:
+            client.set_time(timeline, sequence=int(sequence), play_state="paused")
+        opened = time.monotonic()
+        time.sleep(1.0)  # let the first frames paint
+        saved = {"viewer": out_png}
+        if views:
+            for view in client.get_state().views:
+                path = out_png.with_name(f"{out_png.stem}-{_slug(view.name)}.png")
+                client.save_screenshot(str(path), view_id=view.view_id)
+                saved[view.name] = path
+        time.sleep(max(0.0, TOAST_SECONDS - (time.monotonic() - opened)))
+        client.save_screenshot(str(out_png))  # the whole window, once start-up toasts are gone
+        return saved
+    finally:
+        proc.stop()

@@ -1,0 +1,205 @@
+"""The episode runner end to end: a real (tiny) TF-IDF model, the AskToAct agent, the MuJoCo
+``main`` world and a Rerun recording read back with rerun's own reader."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+from PIL import Image
+
+os.environ.setdefault("RERUN_ANALYTICS", "false")
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from asktoact.grounding.models import make_model  # noqa: E402
+from asktoact.policy import AskToAct, ThresholdPolicy  # noqa: E402
+from asktoact.sim import SimConfig, make_env  # noqa: E402
+
+from asktoact import recording as R  # noqa: E402
+from asktoact.cli import main  # noqa: E402
+from asktoact.demo import cached_model, terminal_commands  # noqa: E402
+from asktoact.runner import (  # noqa: E402
+    EpisodeRunner,
+    EpisodeSpec,
+    KeyboardAnswers,
+    OracleAnswers,
+    ScriptedAnswers,
+    parse_person_answer,
+)
+
+TINY = [
+    ("turn left", "turn left 90 degrees"), ("turn to your left", "turn left 90 degrees"),
+    ("turn right", "turn right 90 degrees"), ("turn to your right", "turn right 90 degrees"),
+    ("go forward two feet", "move forward 2 feet"), ("move up two feet", "move forward 2 feet"),
+    ("go forward five feet", "move forward 5 feet"), ("move up five feet", "move forward 5 feet"),
+    ("take a photo", "send image"), ("send a picture", "send image"),
+]  # fmt: skip
+START = "kitchen hallway"  # facing east, five metres of open floor
+
+
+def _tiny_model():
+    rows = [{"id": str(i), "instruction": t, "label": lab, "file_name": "x.jpg"}
+            for i, (t, lab) in enumerate(TINY * 3)]  # fmt: skip
+    return make_model("tfidf", {"char_ngrams": (0, 0), "max_iter": 200}).fit(rows)
+
+
+@pytest.fixture(scope="module")
+def model():
+    return _tiny_model()
+
+
+@pytest.fixture(scope="module")
+def model_dir(model, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("model")
+    model.save(folder)
+    return folder
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = make_env("main", config=SimConfig(width=64, height=48))
+    yield e
+    e.close()
+
+
+def _runner(model, env, tau, answers, recorder=None):
+    env.reset(seed=0, options={"start": START})
+    agent = AskToAct(policy=ThresholdPolicy(tau), mechanism="prune", k=5)
+    return EpisodeRunner(model, agent, env, answers, recorder)
+
+
+def test_tau_zero_acts_and_the_robot_moves(model, env):
+    r = _runner(model, env, 0.0, OracleAnswers()).run(
+        EpisodeSpec("go forward two feet", "move forward 2 feet")
+    )
+    assert not r.asked and r.question is None
+    assert r.final_label == r.top_labels[0] and r.status == "ok" and r.correct
+    moved = np.hypot(r.end_pose["x"] - r.start_pose["x"], r.end_pose["y"] - r.start_pose["y"])
+    assert moved == pytest.approx(0.6096, abs=0.06)
+
+
+def test_a_persons_words_pick_the_candidate(model, env):
+    runner = _runner(model, env, 1.0, ScriptedAnswers())  # tau 1: always ask
+    r = runner.run(
+        EpisodeSpec("turn", None, {"direction": "to the right please", "angle": "ninety"})
+    )
+    assert r.asked and r.question["slot"] == "direction"  # the top pair: turn left / turn right
+    assert r.answer_text == "to the right please" and r.answer_value == "right"
+    assert r.final_label == "turn right 90 degrees" and r.status == "ok" and r.correct is None
+    assert r.end_pose["yaw_deg"] == pytest.approx(r.start_pose["yaw_deg"] - 90.0, abs=3.0)
+
+
+def test_keyboard_answers_read_through_the_grammar():
+    from asktoact.policy import Question
+
+    q = Question("distance", "distance", "How far should I move?", ("2 feet", "5 feet"))
+    said = []
+    src = KeyboardAnswers(read=lambda prompt: said.append(prompt) or "about two feet")
+    spec = EpisodeSpec("move forward")
+    assert src.answer(q, spec).value == "2 feet"
+    assert "How far should I move? (2 feet / 5 feet)" in said[0]
+
+    def eof(prompt):
+        raise EOFError
+
+    assert KeyboardAnswers(read=eof).answer(q, spec).value is None
+    confirm = Question("confirmation", "confirmation", "Do you want me to stop?", (), "stop")
+    assert parse_person_answer(confirm, "yes do it") == "yes"
+    assert parse_person_answer(confirm, "nope") == "no"
+    assert parse_person_answer(q, "   ") is None
+
+
+def test_terminal_commands_end_cleanly_at_end_of_input():
+    lines = iter(["turn left", "", "take a photo"])
+
+    def read_eof(prompt):
+        try:
+            return next(lines)
+        except StopIteration:
+            raise EOFError from None
+
+    specs = list(terminal_commands(read=read_eof, write=lambda *a: None))
+    assert [s.instruction for s in specs] == ["turn left", "take a photo"]
+
+
+def test_recorded_episode_reads_back(model, env, tmp_path):
+    path = tmp_path / "run.rrd"
+    with R.Recorder(R.RecordingConfig(path=str(path))) as rec:
+        runner = _runner(model, env, 1.0, OracleAnswers(), rec)
+        results = runner.run_all([EpisodeSpec("go forward five feet", "move forward 5 feet"),
+                                  EpisodeSpec("take a photo", "send image")])  # fmt: skip
+    data = R.read_recording(path)
+    lines = [row["TextLog:text"][0] for row in data[R.DIALOGUE]]
+    assert lines[0] == "[0] command: go forward five feet"
+    assert any(
+        line.startswith("robot asks") and results[0].question["text"] in line for line in lines
+    )
+    assert f"action: {results[0].final_label}" in lines
+    bars = data[R.CANDIDATES_PROBS]
+    assert np.allclose(bars[0]["BarChart:values"][0]["buffer"], results[0].top_probs, atol=1e-6)
+    blob = bytes(data[R.CAMERA_COMMAND][0]["EncodedImage:blob"][0])
+    assert Image.open(io.BytesIO(blob)).size == (64, 48)
+    xs = [row["Transform3D:translation"][0][0] for row in data[R.ROBOT] if row["episode"] == 0]
+    assert max(xs) - min(xs) > 1.0  # five feet east, if the oracle's answer kept it
+    record = json.loads(data[R.EPISODE_RECORD][1]["json"][0])
+    assert record["instruction"] == "take a photo" and record["status"] == results[1].status
+    assert len(data[R.WORLD_PARTS["wall"]][0]["Boxes3D:centers"]) > 20  # the main world's walls
+    if shutil.which("rerun"):
+        proc = subprocess.run(["rerun", "rrd", "verify", str(path)], capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr
+
+
+def test_corrupt_cache_is_retrained(model, tmp_path):
+    folder = tmp_path / "cache" / "demo-model"
+    folder.mkdir(parents=True)
+    (folder / "model.json").write_text("{not json")
+    calls = []
+    got = cached_model(folder, lambda: calls.append(1) or _tiny_model(), log=lambda m: None)
+    assert calls == [1] and list(got.classes_) == list(model.classes_)
+    again = cached_model(folder, lambda: calls.append(1) or _tiny_model(), log=lambda m: None)
+    assert calls == [1] and list(again.classes_) == list(model.classes_)  # loaded, not trained
+
+
+def test_demo_cli_prints_a_line_per_episode(model_dir, tmp_path, capsys):
+    rec = tmp_path / "demo.rrd"
+    rc = main(
+        ["demo", "--model", str(model_dir), "--record", str(rec), "--tau", "0.6", "--size", "64x48"]
+    )
+    out = capsys.readouterr().out
+    assert rc == 0
+    lines = [line for line in out.splitlines() if line.startswith("[")]
+    assert len(lines) == 6 and all(" -> " in line for line in lines)
+    assert rec.stat().st_size > 10_000
+
+
+def test_demo_interactive_reads_the_terminal(model_dir, tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr("sys.stdin", io.StringIO("turn\nleft\n"))
+    rec = tmp_path / "typed.rrd"
+    rc = main(["demo", "--interactive", "--model", str(model_dir), "--record", str(rec),
+               "--tau", "1.0", "--size", "64x48"])  # fmt: skip
+    out = capsys.readouterr().out
+    assert rc == 0 and "robot:" in out and "1 episodes" in out
+
+
+def test_run_cli_needs_a_model(capsys):
+    assert main(["run", "--episodes", "2"]) == 2
+    assert "needs --model" in capsys.readouterr().err
+
+
+def test_run_cli_evaluates_and_records(model_dir, tmp_path, capsys):
+    rec, out = tmp_path / "run.rrd", tmp_path / "episodes.jsonl"
+    rc = main(["run", "--model", str(model_dir), "--split", "test", "--episodes", "3",
+               "--record", str(rec), "--out", str(out), "--size", "64x48"])  # fmt: skip
+    assert rc == 0
+    summary = json.loads(
+        [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("{")][0]
+    )
+    assert summary["episodes"] == 3 and 0.0 <= summary["accuracy"] <= 1.0
+    assert len(out.read_text().splitlines()) == 3
+    data = R.read_recording(rec)
+    assert [row["episode"] for row in data[R.CANDIDATES_PROBS]] == [0, 1, 2]
