@@ -109,14 +109,13 @@ def _rerun_table(model, texts: list[str]) -> dict[str, np.ndarray]:
 
 def resolve_all(agent: AskToAct, model, scored: Scored, decisions: list) -> list:
     """Oracle answers and resolutions for decisions; reruns are batched, then looked up."""
-    from asktoact.policy.mechanisms import rerun_text
-
     answers = [
         oracle_answer(d.question, g) if d.asked else None
         for d, g in zip(decisions, scored.golds, strict=True)
     ]
-    texts = [rerun_text(d.instruction, d.question.slot, a) for d, a in zip(decisions, answers, strict=True)
-             if d.asked and agent.mechanism == "rerun"]  # fmt: skip
+    texts = []
+    if agent.mechanism == "rerun":
+        texts = [agent.clarified_instruction(d, a) for d, a in zip(decisions, answers, strict=True)]
     table = _rerun_table(model, [t for t in texts if t])
     return [
         agent.resolve(d, a, rerun=table.__getitem__)

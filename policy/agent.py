@@ -125,6 +125,15 @@ class AskToAct:
             question=self.typer.question(top_labels) if asked else None, classes=tuple(classes),
         )  # fmt: skip
 
+    def clarified_instruction(self, decision: Decision, answer: str | None) -> str | None:
+        """The rerun input for an answer, or None when there is nothing to append: no question,
+        no usable answer, ``NO_VALUE``, or a confirmation of a proposed label (not a slot value;
+        "yes" keeps the top-1 it proposed, and "no" names no alternative for the model)."""
+        q = decision.question
+        if not decision.asked or q is None or q.proposed is not None:
+            return None
+        return rerun_text(decision.instruction, q.slot, answer)
+
     def resolve(self, decision: Decision, answer: str | None,
                 rerun: Callable[[str], Sequence[float]] | None = None) -> Resolution:  # fmt: skip
         """The final label after the (at most one) answer.
@@ -140,7 +149,7 @@ class AskToAct:
         if self.mechanism == "prune":
             final = prune(decision.top_labels, q.slot, answer, q.proposed)
             return Resolution(final, final != top1, answer)
-        text = rerun_text(decision.instruction, q.slot, answer)
+        text = self.clarified_instruction(decision, answer)
         if text is None:
             return Resolution(top1, False, answer)
         if rerun is None:

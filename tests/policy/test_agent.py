@@ -66,3 +66,11 @@ def test_bad_settings_are_refused():
         AskToAct(mechanism="guess")
     with pytest.raises(ValueError):
         AskToAct().decide(PROBS, CLASSES[:2], "turn")
+
+
+def test_rerun_does_not_append_a_confirmation_of_a_proposed_label():
+    agent = AskToAct(policy=ThresholdPolicy(tau=0.9), mechanism="rerun")
+    d = agent.decide(np.array([0.5, 0.5]), ["stop", "cancel command"], "halt")
+    assert d.question.proposed == "stop"
+    assert agent.clarified_instruction(d, "yes") is None
+    assert agent.resolve(d, "no", rerun=lambda text: 1 / 0).final == "stop"
