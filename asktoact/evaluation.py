@@ -191,20 +191,20 @@ def run_episodes(agent: AskToAct, model, scored: Scored, classes) -> list[dict]:
 
 
 def _model_info(model_dir: str) -> dict:
-    path = Path(model_dir) / "metrics.json"
+    """Name, kind, modality and clarification-augmentation setting of a model folder."""
     manifest = json.loads((Path(model_dir) / "model.json").read_text(encoding="utf-8"))
+    path = Path(model_dir) / "metrics.json"
     settings = (
         json.loads(path.read_text(encoding="utf-8")).get("settings", {}) if path.is_file() else {}
     )
-    name = manifest.get("kind", "model")
-    text_model = (
-        settings.get("config", {}).get("text_model")
-        if isinstance(settings.get("config"), dict)
-        else None
-    )
-    if text_model:
-        name = f"{name}:{Path(str(text_model)).name}"
-    return {"model_name": name, "model_kind": manifest.get("kind"), "clar_aug": settings.get("clar_aug"),
+    config = settings.get("config") if isinstance(settings.get("config"), dict) else {}
+    kind = manifest.get("kind", "model")
+    name = kind
+    if kind == "transformer":
+        name += ":" + (Path(str(config.get("text_model") or "")).name or "all-MiniLM-L6-v2")
+    if settings.get("clar_aug"):
+        name += f"+clar-aug {settings['clar_aug']}"
+    return {"model_name": name, "model_kind": kind, "clar_aug": settings.get("clar_aug"),
             "modality": manifest.get("modality", "text")}  # fmt: skip
 
 
