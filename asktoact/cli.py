@@ -20,7 +20,8 @@ COMMAND_MODULES: tuple[str, ...] = (
     "asktoact.cmd_data",  # data build | fetch-scout | frames
     "asktoact.cmd_train",  # train, predict
     "asktoact.cmd_eval",  # eval (offline Ask-to-Act evaluation)
-    "asktoact.cmd_sim",  # sim run | reenact, eval-exec
+    "asktoact.cmd_sim",  # sim run | reenact
+    "asktoact.cmd_exec",  # eval-exec (execution-level evaluation)
     "asktoact.cmd_demo",  # demo, run
     "asktoact.cmd_bench",  # bench <target>
 )

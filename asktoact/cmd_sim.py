@@ -40,6 +40,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     render.add_argument("--out", type=Path, required=True, help="PNG file to write")
     render.set_defaults(func=_render)
 
+    from asktoact.cmd_exec import register_sim  # `sim reenact` (grounded execution, issue 6)
+
+    register_sim(cmds)
+
 
 def _add_world_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--world", default="main", help="registered world name or a spec .toml path")

@@ -1,0 +1,228 @@
+"""Re-enacting SCOUT trials: every gold label of a trial executed in corpus order, in MuJoCo.
+
+A trial starts at its world's default start place (``main`` trials in the ``main`` house,
+``train`` trials in the ``train`` alley). Before each row's label runs, the robot's pose is the
+row's command-time pose and its front-camera frame the row's command-time frame; then the gold
+label executes from there, and whatever it did (``ok``, ``blocked``, ``unresolved`` ...) is where
+the next row starts. Translations the dataset drops for having no iSCOUT image before them
+(they come first in a trial) are executed too, so the poses of the rows after them follow what
+the real robot did, but they get no record.
+
+:func:`reenact_trial` returns one record per dataset row (schema in :mod:`asktoact.sim.frameindex`).
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+
+from asktoact.grounding.labels import parse_label
+from asktoact.sim import constants as C
+from asktoact.sim.config import SimConfig
+from asktoact.sim.env import Env, make_env
+from asktoact.sim.frameindex import frame_relpath
+
+from asktoact.errors import CorpusError
+
+NO_IMAGE = "__no_image__"
+
+
+@dataclass
+class ReenactConfig:
+    """How trials are re-enacted."""
+
+    size: int = 224  # square front-camera frame (px)
+    render: bool = True  # False: poses only, no frames
+    seed: int = 0  # reset seed (the start pose is exact unless SimConfig adds noise)
+
+    def __post_init__(self) -> None:
+        if not 16 <= self.size <= 2048:
+            raise ValueError(f"size must be 16..2048 px, got {self.size}")
+
+
+def world_of(trial: str) -> str:
+    """The world a trial ran in: ``train`` for training trials, else ``main``."""
+    return "train" if trial.endswith("_train") else "main"
+
+
+def action_kind(label: str) -> str:
+    """turn | face | move | goto | photo | stop | cancel | unparsed, or compound for several."""
+    actions = parse_label(label).actions
+    return actions[0].kind if len(actions) == 1 else "compound"
+
+
+def list_trials(scout_root: str | Path) -> list[str]:
+    """Trial names of the corpus, sorted."""
+    from asktoact.grounding.scout import DIALOGUE_DIR
+
+    ddir = Path(scout_root).expanduser() / DIALOGUE_DIR
+    if not ddir.is_dir():
+        raise CorpusError(f"{scout_root} does not look like the SCOUT corpus: no {DIALOGUE_DIR}")
+    suffix = "_dialogue-structure.txt"
+    return sorted(f.name[: -len(suffix)] for f in ddir.glob(f"*{suffix}"))
+
+
+class _EveryUtterance(dict):
+    """iSCOUT frames where an utterance without an image gets a marker instead of None."""
+
+    def get(self, key, default=None):  # noqa: D102 - dict.get with a marker default
+        return super().get(key, NO_IMAGE)
+
+
+def trial_steps(scout_root: str | Path, trial: str) -> list[dict]:
+    """The trial's translations in corpus order; dataset rows have ``in_dataset`` True."""
+    from asktoact.grounding.scout import DIALOGUE_DIR, ISCOUT_DIR, read_dialogue, read_frames
+    from asktoact.grounding.scout import trial_rows as scout_trial_rows
+
+    root = Path(scout_root).expanduser()
+    dfile = root / DIALOGUE_DIR / f"{trial}_dialogue-structure.txt"
+    if not dfile.is_file():
+        raise CorpusError(f"no trial {trial!r} under {root} (no {dfile.name})")
+    ifile = root / ISCOUT_DIR / f"{trial}_iscout.txt"
+    frames = _EveryUtterance(read_frames(ifile) if ifile.is_file() else {})
+    rows = scout_trial_rows(trial, read_dialogue(dfile, Counter()), frames, Counter())
+    for row in rows:
+        row["in_dataset"] = NO_IMAGE not in row["file_name"]
+    return rows
+
+
+def _pose(p: dict) -> dict:
+    return {k: round(float(v), 4) for k, v in p.items()}
+
+
+def reenact_trial(
+    scout_root: str | Path,
+    trial: str,
+    config: ReenactConfig | None = None,
+    out_dir: str | Path | None = None,
+) -> list[dict]:
+    """Execute a trial's gold labels in order; one record per dataset row (PNGs to out_dir)."""
+    cfg = config if config is not None else ReenactConfig()
+    steps = trial_steps(scout_root, trial)
+    world = world_of(trial)
+    sim_cfg = SimConfig(width=cfg.size, height=cfg.size, render=cfg.render)
+    env = make_env(world, sim_cfg)
+    try:
+        env.reset(seed=cfg.seed)
+        return [r for r in (_step(env, world, row, cfg, out_dir) for row in steps) if r]
+    finally:
+        env.close()
+
+
+def _step(env: Env, world: str, row: dict, cfg: ReenactConfig, out_dir) -> dict | None:
+    pose, room = env.pose, env.room()
+    record = None
+    if row["in_dataset"]:
+        record = {
+            "id": row["id"], "trial": row["trial"], "world": world, "label": row["label"],
+            "kind": action_kind(row["label"]), "pose": _pose(pose), "room": room,
+            "frame": None, "file_name": row["file_name"],
+        }  # fmt: skip
+        if cfg.render and out_dir is not None and env.renderer.available:
+            rel = frame_relpath(row["id"])
+            _write_png(Path(out_dir) / rel, env.render(C.FRONT_CAMERA))
+            record["frame"] = rel
+    t0 = time.perf_counter()
+    result = env.execute(row["label"])
+    if record is None:
+        return None
+    first_bad = next((a for a in result.actions if a.status != "ok"), None)
+    record.update(
+        status=result.status,
+        reason=first_bad.reason if first_bad else "",
+        end_pose=_pose(result.end_pose),
+        sim_seconds=round(result.sim_seconds, 3),
+        wall_seconds=round(time.perf_counter() - t0, 4),
+    )
+    return record
+
+
+def _write_png(path: Path, frame) -> None:
+    import cv2
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not cv2.imwrite(str(path), frame[:, :, ::-1]):  # OpenCV wants BGR
+        raise OSError(f"could not write {path}")
+
+
+def summarize(records: list[dict]) -> dict:
+    """Share of rows whose gold label executes ``ok``, overall and per action kind."""
+    by_kind: dict[str, Counter] = {}
+    for r in records:
+        by_kind.setdefault(r["kind"], Counter())[r["status"]] += 1
+    total = Counter(r["status"] for r in records)
+    unresolved = Counter(r["reason"] for r in records if r["status"] == "unresolved")
+
+    def share(c: Counter) -> float:
+        n = sum(c.values())
+        return round(c["ok"] / n, 4) if n else 0.0
+
+    return {
+        "rows": len(records),
+        "trials": len({r["trial"] for r in records}),
+        "ok_share": share(total),
+        "statuses": dict(total),
+        "by_kind": {
+            k: {"rows": sum(c.values()), "ok_share": share(c), "statuses": dict(c)}
+            for k, c in sorted(by_kind.items())
+        },
+        "top_unresolved": unresolved.most_common(15),
+    }
+
+
+def _reenact_task(args: tuple) -> tuple[str, list[dict]]:
+    scout_root, trial, config, out_dir = args
+    return trial, reenact_trial(scout_root, trial, config, out_dir)
+
+
+def reenact_all(
+    scout_root: str | Path,
+    out_dir: str | Path,
+    config: ReenactConfig | None = None,
+    *,
+    trials: list[str] | None = None,
+    workers: int = 2,
+    progress: bool = True,
+) -> dict:
+    """Re-enact trials in parallel processes; write PNGs, ``index.jsonl`` and ``summary.json``.
+
+    Returns the summary (see :func:`summarize`) with the wall time and worker count added.
+    """
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from multiprocessing import get_context
+
+    from asktoact.grounding.data import write_json, write_jsonl
+    from asktoact.sim.frameindex import INDEX_FILE, SUMMARY_FILE
+    from tqdm import tqdm
+
+    cfg = config if config is not None else ReenactConfig()
+    names = trials if trials is not None else list_trials(scout_root)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    done: dict[str, list[dict]] = {}
+    bar = tqdm(total=len(names), desc="re-enacting", unit="trial", disable=not progress)
+    tasks = [(str(scout_root), t, cfg, str(out)) for t in names]
+    if workers <= 1:
+        for task in tasks:
+            trial, recs = _reenact_task(task)
+            done[trial] = recs
+            bar.update()
+    else:
+        with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+            for fut in as_completed([pool.submit(_reenact_task, t) for t in tasks]):
+                trial, recs = fut.result()
+                done[trial] = recs
+                bar.update()
+    bar.close()
+    records = [r for t in names for r in done[t]]
+    write_jsonl(out / INDEX_FILE, records)
+    summary = summarize(records)
+    summary.update(
+        wall_seconds=round(time.perf_counter() - t0, 2), workers=workers, size=cfg.size,
+        frames=sum(1 for r in records if r["frame"]),
+    )  # fmt: skip
+    write_json(out / SUMMARY_FILE, summary)
+    return summary
