@@ -1,0 +1,175 @@
+"""The transformer classifier on a tiny randomly initialised BERT saved to a temp dir: interface,
+determinism, save_pretrained round trip, the frozen-encoder variant and the batching helpers."""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+
+import numpy as np
+import pytest
+
+os.environ.setdefault("HF_HUB_OFFLINE", "1")
+torch = pytest.importorskip("torch")
+transformers = pytest.importorskip("transformers")
+
+from asktoact.grounding.data import write_splits  # noqa: E402
+from asktoact.grounding.models import load_model, make_model  # noqa: E402
+from asktoact.grounding.models import transformer_train as tt  # noqa: E402
+from asktoact.grounding.models.transformer import TransformerConfig, default_text_model  # noqa: E402
+
+from asktoact.cli import main  # noqa: E402
+from asktoact.errors import ArtifactError  # noqa: E402
+
+TEMPLATES = [
+    ("turn left", "turn left 90 degrees"),
+    ("turn right", "turn right 90 degrees"),
+    ("go forward two feet", "move forward 2 feet"),
+    ("take a photo", "send image"),
+]
+WORDS = (
+    "turn left right go forward two feet take a photo into the kitchen please now robot "
+    "clarification : = direction angle 90 degrees image yes no distance 2"
+).split()
+
+
+@pytest.fixture(scope="module")
+def tiny_model(tmp_path_factory):
+    """A 2-layer, 32-wide random BERT with a WordPiece vocabulary of the test words."""
+    from transformers import BertConfig, BertModel, BertTokenizer
+
+    folder = tmp_path_factory.mktemp("tinybert")
+    vocab = ["[PAD]", "[UNK]", "[CLS]", "[SEP]", "[MASK]", *sorted(set(WORDS))]
+    BertTokenizer(vocab={w: i for i, w in enumerate(vocab)}).save_pretrained(folder)
+    torch.manual_seed(0)
+    config = BertConfig(vocab_size=len(vocab), hidden_size=32, num_hidden_layers=2,
+                        num_attention_heads=2, intermediate_size=37, max_position_embeddings=64)  # fmt: skip
+    BertModel(config).save_pretrained(folder)
+    return str(folder)
+
+
+def rows(n: int, seed: int) -> list[dict]:
+    rng = random.Random(seed)
+    out = []
+    for i in range(n):
+        text, label = rng.choice(TEMPLATES)
+        out.append({"id": f"r{seed}-{i}", "instruction": text + rng.choice(["", " please", " now"]),
+                    "label": label, "file_name": "t/frame001.jpg"})  # fmt: skip
+    return out
+
+
+def config(tiny_model, **kw) -> TransformerConfig:
+    base = dict(text_model=tiny_model, lr=5e-3, epochs=4, batch_size=8, grad_accum=1,
+                warmup_ratio=0.0, progress=False)  # fmt: skip
+    return TransformerConfig(**{**base, **kw})
+
+
+@pytest.fixture(scope="module")
+def fitted(tiny_model):
+    return make_model("transformer", config(tiny_model)).fit(rows(64, 0), rows(16, 1))
+
+
+def test_fit_predict_interface_and_best_epoch(fitted):
+    assert fitted.classes_ == sorted(label for _, label in TEMPLATES)
+    probs = fitted.predict_proba([t for t, _ in TEMPLATES])
+    assert probs.shape == (4, 4)
+    np.testing.assert_allclose(probs.sum(axis=1), 1.0, atol=1e-6)
+    assert [h["epoch"] for h in fitted.history] == [1, 2, 3, 4]
+    assert fitted.history[-1]["train_loss"] < fitted.history[0]["train_loss"]
+    # the kept weights are those of the epoch with the best validation accuracy
+    val = rows(16, 1)
+    val_probs = fitted.predict_proba([r["instruction"] for r in val])
+    acc = np.mean(
+        [fitted.classes_[i] == r["label"] for i, r in zip(val_probs.argmax(1), val, strict=True)]
+    )
+    assert acc == pytest.approx(max(h["val_accuracy"] for h in fitted.history))
+
+
+def test_same_seed_same_model(tiny_model, fitted):
+    again = make_model("transformer", config(tiny_model)).fit(rows(64, 0), rows(16, 1))
+    texts = ["turn left now", "take a photo please"]
+    np.testing.assert_allclose(again.predict_proba(texts), fitted.predict_proba(texts), atol=1e-6)
+
+
+def test_save_pretrained_round_trip(fitted, tmp_path):
+    fitted.save(tmp_path / "m")
+    hf = tmp_path / "m" / "hf"
+    assert (hf / "model.safetensors").is_file() and not list(hf.glob("*.bin"))
+    assert json.loads((tmp_path / "m" / "model.json").read_text())["kind"] == "transformer"
+    again = load_model(tmp_path / "m")
+    texts = ["turn right", "go forward two feet please"]
+    np.testing.assert_allclose(again.predict_proba(texts), fitted.predict_proba(texts), atol=1e-6)
+    (hf / "model.safetensors").write_bytes(b"not safetensors")
+    with pytest.raises(ArtifactError):
+        load_model(tmp_path / "m")
+
+
+def test_frozen_encoder_trains_only_the_head(tiny_model):
+    clf = make_model("transformer", config(tiny_model, freeze_encoder=True, lr=5e-2, epochs=6))
+    clf._setup(sorted(label for _, label in TEMPLATES))
+    before = {k: v.clone() for k, v in clf.model.state_dict().items()}
+    clf.fit(rows(64, 0), rows(16, 1))
+    after = clf.model.state_dict()
+    changed = {k for k in before if not torch.equal(before[k], after[k])}
+    assert changed and all(k.startswith("classifier.") for k in changed)
+
+
+def test_fitted_max_length_and_padding(tiny_model):
+    clf = make_model("transformer", config(tiny_model, epochs=1, fit_max_length=True))
+    train = rows(16, 3)
+    clf.fit(train)
+    longest = max(len(clf.tokenizer(r["instruction"])["input_ids"]) for r in train)
+    assert clf.max_length_ == longest
+    batch = tt.collate([[5, 6, 7], [5]], pad_id=0)
+    assert batch["input_ids"].tolist() == [[5, 6, 7], [5, 0, 0]]
+    assert batch["attention_mask"].tolist() == [[1, 1, 1], [1, 0, 0]]
+    assert tt.collate([[5]], pad_id=0, pad_to=4)["input_ids"].shape == (1, 4)
+
+
+def test_length_bucketing_covers_every_row_with_less_padding():
+    rng = random.Random(0)
+    lengths = [rng.randint(3, 60) for _ in range(800)]
+    gen = torch.Generator().manual_seed(1)
+
+    def padding(batches):
+        return sum(
+            max(lengths[i] for i in b) * len(b) - sum(lengths[i] for i in b) for b in batches
+        )
+
+    plain = tt.make_batches(lengths, 8, shuffle=True, bucket=False, generator=gen)
+    bucketed = tt.make_batches(lengths, 8, shuffle=True, bucket=True, generator=gen)
+    for batches in (plain, bucketed):
+        assert sorted(i for b in batches for i in b) == list(range(800))
+    assert padding(bucketed) < 0.5 * padding(plain)
+
+
+def test_config_validation_and_default_model():
+    with pytest.raises(ValueError):
+        TransformerConfig(batch_size=0)
+    with pytest.raises(ValueError):
+        TransformerConfig(warmup_ratio=1.5)
+    defaults = TransformerConfig()
+    assert (defaults.lr, defaults.batch_size, defaults.grad_accum, defaults.epochs) == (
+        1e-5,
+        8,
+        2,
+        8,
+    )
+    assert (defaults.max_length, defaults.seed, defaults.eval_batch_size) == (256, 42, 16)
+    assert os.path.isfile(os.path.join(default_text_model(), "config.json"))
+
+
+def test_train_cli_transformer(tiny_model, tmp_path):
+    data = tmp_path / "data"
+    write_splits(data, {"train": rows(40, 4), "validation": rows(10, 5), "test": rows(10, 6)}, {})
+    out = tmp_path / "model"
+    argv = ["train", "--model", "transformer", "--text-model", tiny_model, "--data", str(data),
+            "--out", str(out), "--epochs", "2", "--lr", "5e-3", "--quiet", "--bucket"]  # fmt: skip
+    assert main(argv) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["settings"]["config"]["length_bucketing"] is True
+    assert len(metrics["history"]) == 2 and metrics["test_top5"] >= metrics["test_accuracy"]
+    bad = ["train", "--model", "transformer", "--text-model", str(tmp_path / "nothing"),
+           "--data", str(data), "--out", str(out), "--epochs", "1", "--quiet"]  # fmt: skip
+    assert main(bad) == 2
