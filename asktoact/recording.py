@@ -284,9 +284,7 @@ class Recorder:
         """
         traj = list(result.get("trajectory") or [])
         t0 = float(traj[0].get("t", 0.0)) if traj else 0.0  # env time at the start of the motion
-        for point in _downsample(traj, int(self.config.max_pose_samples)):
-            self._at(float(point.get("t", 0.0)) - t0)
-            self._log_pose(point)
+        self._log_poses(_downsample(traj, int(self.config.max_pose_samples)), t0)
         duration = float(
             result.get("sim_seconds") or (traj[-1].get("t", 0.0) - t0 if traj else 0.0)
         )
@@ -323,6 +321,26 @@ class Recorder:
             rr.Transform3D(
                 translation=(float(pose["x"]), float(pose["y"]), ROBOT_Z),
                 rotation=rr.RotationAxisAngle(axis=(0, 0, 1), radians=float(yaw)),
+            ),
+        )
+
+    def _log_poses(self, points: list[dict], t0: float) -> None:
+        """The robot's transform at each trajectory sample, in one columnar call."""
+        if not points:
+            return
+        times = [self.sim_offset + float(p.get("t", 0.0)) - t0 for p in points]
+        yaw = np.deg2rad([float(p.get("yaw_deg", 0.0)) for p in points])
+        self.stream.send_columns(
+            ROBOT,
+            indexes=[
+                rr.TimeColumn(TIMELINE_EPISODE, sequence=[self.episode] * len(points)),
+                rr.TimeColumn(TIMELINE_SIM, duration=times),
+            ],
+            columns=rr.Transform3D.columns(
+                translation=[(float(p["x"]), float(p["y"]), ROBOT_Z) for p in points],
+                rotation_axis_angle=[
+                    rr.RotationAxisAngle(axis=(0, 0, 1), radians=float(a)) for a in yaw
+                ],  # fmt: skip
             ),
         )
 

@@ -1,0 +1,120 @@
+"""Rerun logging overhead and bytes per episode of the episode runner.
+
+The same scripted episodes run through :class:`~asktoact.runner.EpisodeRunner` with and without a
+:class:`~asktoact.recording.Recorder` (a file sink in a temporary folder), alternating, a few
+rounds each. Reported: median episode wall time both ways; process CPU time per episode both
+ways (steadier than wall time on a shared machine, and it counts rerun's background encoder
+threads); the wall time spent inside the logging calls (including the after-action frame that
+only the recording needs); and the recording's bytes per episode beyond the static world.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+from asktoact.errors import AskToActError
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``ask-to-act bench logging``."""
+    p.add_argument("--model", default=None, help="model folder (default: the cached demo model)")
+    p.add_argument("--episodes", type=int, default=12, help="episodes per round")
+    p.add_argument("--rounds", type=int, default=3, help="rounds with and without logging each")
+    p.add_argument("--size", default="160x120", help="camera frame size WxH")
+    p.add_argument("--jpeg-quality", type=int, default=85, help="0 logs raw RGB frames")
+    p.add_argument("--world", default="main")
+
+
+def _episodes(n: int):
+    from asktoact.demo import DEMO_EPISODES, DEMO_START
+    from asktoact.runner import EpisodeSpec
+
+    out = []
+    for i in range(n):
+        spec = DEMO_EPISODES[i % len(DEMO_EPISODES)]
+        start = DEMO_START if i % len(DEMO_EPISODES) == 0 else None  # each cycle starts afresh
+        out.append(EpisodeSpec(spec.instruction, spec.gold_label, spec.answer, start, spec.id))
+    return out
+
+
+def _round(model, agent, env, specs, recorder) -> tuple[list[dict], float]:
+    """Per-episode stage seconds, and the process CPU seconds of the round (rerun's background
+    encoder threads included) per episode."""
+    from asktoact.runner import EpisodeRunner, ScriptedAnswers
+
+    cpu0 = time.process_time()
+    runner = EpisodeRunner(model, agent, env, ScriptedAnswers(), recorder)
+    results = runner.run_all(specs)
+    if recorder is not None:
+        recorder.close()
+    return [r.seconds for r in results], (time.process_time() - cpu0) / len(specs)
+
+
+def _static_bytes(folder: Path, env, jpeg: int) -> int:
+    from asktoact.recording import Recorder, RecordingConfig
+
+    path = folder / "static.rrd"
+    with Recorder(RecordingConfig(path=str(path), jpeg_quality=jpeg)) as rec:
+        rec.log_world(env.world.boxes())
+    return path.stat().st_size
+
+
+def run(args) -> int:
+    """Measure and print; returns 0."""
+    from asktoact.demo import load_or_demo_model, make_agent
+    from asktoact.recording import Recorder, RecordingConfig
+    from asktoact.sim import SimConfig, make_env
+
+    if args.episodes < 1 or args.rounds < 1:
+        raise AskToActError("--episodes and --rounds must be at least 1")
+    try:
+        w, h = (int(v) for v in args.size.lower().split("x"))
+    except ValueError:
+        raise AskToActError(f"--size must look like 160x120, got {args.size!r}") from None
+    model = load_or_demo_model(args.model)
+    agent = make_agent(None, None, None)
+    env = make_env(args.world, config=SimConfig(width=w, height=h))
+    specs = _episodes(args.episodes)
+    plain, logged, sizes, cpu_off, cpu_on = [], [], [], [], []
+    with tempfile.TemporaryDirectory(prefix="asktoact-bench-") as tmp:
+        folder = Path(tmp)
+        warm = Recorder(RecordingConfig(path=str(folder / "warm.rrd")))
+        _round(model, agent, env, specs[:2], warm)  # warm-up: first render, predict, log calls
+        for k in range(args.rounds):
+            seconds, cpu = _round(model, agent, env, specs, None)
+            plain, cpu_off = plain + seconds, cpu_off + [cpu]
+            path = folder / f"round{k}.rrd"
+            rec = Recorder(RecordingConfig(path=str(path), jpeg_quality=args.jpeg_quality))
+            seconds, cpu = _round(model, agent, env, specs, rec)
+            logged, cpu_on = logged + seconds, cpu_on + [cpu]
+            sizes.append(path.stat().st_size)
+        static = _static_bytes(folder, env, args.jpeg_quality)
+    env.close()
+    _report(args, plain, logged, sizes, static, (w, h), (cpu_off, cpu_on))
+    return 0
+
+
+def _report(args, plain, logged, sizes, static, size, cpu) -> None:
+    med = statistics.median
+    w, h = size
+    c_off, c_on = med(cpu[0]) * 1e3, med(cpu[1]) * 1e3
+    t_off = med(s["total"] for s in plain) * 1e3
+    t_on = med(s["total"] for s in logged) * 1e3
+    t_log = med(s["logging"] for s in logged) * 1e3
+    per_ep = (med(sizes) - static) / args.episodes
+    jpeg = f"JPEG q{args.jpeg_quality}" if args.jpeg_quality else "raw RGB"
+    print(f"bench logging: {args.episodes} episodes x {args.rounds} rounds each way, "
+          f"world {args.world}, frames {w}x{h} ({jpeg})")  # fmt: skip
+    print(f"episode wall time (median): without Rerun {t_off:.1f} ms, with Rerun {t_on:.1f} ms, "
+          f"difference {t_on - t_off:+.1f} ms ({(t_on - t_off) / t_off * 100:+.1f}%)")  # fmt: skip
+    print(f"process CPU time per episode (median of rounds): without {c_off:.1f} ms, with "
+          f"{c_on:.1f} ms, overhead {c_on - c_off:+.1f} ms ({(c_on - c_off) / c_off * 100:+.1f}%)")  # fmt: skip
+    print(f"time inside logging calls (median): {t_log:.1f} ms per episode "
+          f"({t_log / t_on * 100:.1f}% of a logged episode; includes the after-action frame)")  # fmt: skip
+    print(f"bytes per episode: {per_ep / 1024:.1f} KiB ({per_ep:.0f} B); recording of "
+          f"{args.episodes} episodes {med(sizes) / 1024:.1f} KiB, static world {static / 1024:.1f} KiB")  # fmt: skip
+    print(f"measured at {time.strftime('%Y-%m-%d %H:%M:%S')}; rerun with the same command")
