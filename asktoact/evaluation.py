@@ -11,6 +11,7 @@ test episodes, through the same agent) and :func:`evaluate` (all of it, writing
 from __future__ import annotations
 
 import json
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -277,6 +278,8 @@ def _test_metrics(cfg: EvalConfig, agent: AskToAct, model, test: Scored, classes
     now, if_asked = counterfactual(agent, model, test, classes)
     features = feature_matrix(test.probs, test.instructions)
     metrics["test_sweep"] = sweep(agent.policy.confidence(features), now, if_asked, lam=cfg.lam)
+    types = Counter(e["question_type"] for e in episodes if e["asked"])
+    metrics["question_types"] = dict(types.most_common())
     metrics["learned_auroc"] = metrics["learned_auprc"] = None
     if isinstance(agent.policy, LearnedPolicy):
         ambig = ambiguity_at_k([e["top5"] for e in episodes], test.golds)
