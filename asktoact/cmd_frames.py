@@ -30,7 +30,7 @@ def register_data(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--size", type=int, default=224, help="square frame size in px (default 224)")
     p.add_argument("--workers", type=int, default=2, help="parallel processes (default 2)")
     p.add_argument("--trials", nargs="*", default=None, help="only these trials (default: all)")
-    p.add_argument("--no-render", action="store_true", help="poses and statuses only, no PNGs")
+    p.add_argument("--no-frames", action="store_true", help="poses and statuses only, no PNGs")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run_frames)
 
@@ -52,7 +52,7 @@ def run_frames(args: argparse.Namespace) -> int:
     if args.workers < 1:
         raise AskToActError("--workers must be at least 1")
     try:
-        config = ReenactConfig(size=args.size, render=not args.no_render)
+        config = ReenactConfig(size=args.size, frames=not args.no_frames)
     except ValueError as exc:
         raise AskToActError(str(exc)) from None
     summary = reenact_all(

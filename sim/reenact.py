@@ -34,7 +34,7 @@ class ReenactConfig:
     """How trials are re-enacted."""
 
     size: int = 224  # square front-camera frame (px)
-    render: bool = True  # False: poses only, no frames
+    frames: bool = True  # False: poses and statuses only, no PNGs (photos still render, tiny)
     seed: int = 0  # reset seed (the start pose is exact unless SimConfig adds noise)
 
     def __post_init__(self) -> None:
@@ -102,7 +102,8 @@ def reenact_trial(
     cfg = config if config is not None else ReenactConfig()
     steps = trial_steps(scout_root, trial)
     world = world_of(trial)
-    sim_cfg = SimConfig(width=cfg.size, height=cfg.size, render=cfg.render)
+    size = cfg.size if cfg.frames else 16  # photos must still succeed, or compounds stop early
+    sim_cfg = SimConfig(width=size, height=size)
     env = make_env(world, sim_cfg)
     try:
         env.reset(seed=cfg.seed)
@@ -120,7 +121,7 @@ def _step(env: Env, world: str, row: dict, cfg: ReenactConfig, out_dir) -> dict 
             "kind": action_kind(row["label"]), "pose": _pose(pose), "room": room,
             "frame": None, "file_name": row["file_name"],
         }  # fmt: skip
-        if cfg.render and out_dir is not None and env.renderer.available:
+        if cfg.frames and out_dir is not None and env.renderer.available:
             rel = frame_relpath(row["id"])
             _write_png(Path(out_dir) / rel, env.render(C.FRONT_CAMERA))
             record["frame"] = rel
