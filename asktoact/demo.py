@@ -20,20 +20,22 @@ from pathlib import Path
 from asktoact.errors import AskToActError
 from asktoact.runner import EpisodeSpec
 
-DEMO_MODEL_CONFIG = {"word_ngrams": (1, 2), "char_ngrams": (0, 0), "max_iter": 300}
-"""Word n-grams only: trains in well under a minute on two busy cores."""
+DEMO_MODEL_CONFIG = {"word_ngrams": (1, 2), "char_ngrams": (0, 0), "min_df": 2, "max_iter": 300}
+"""Word n-grams seen at least twice: about 16 CPU-seconds of training here (L-BFGS dominates)."""
 DEMO_TAU = 0.5
 DEMO_START = "kitchen hallway"  # facing east down five metres of open hallway
 
 _PERSON = {"direction": "left", "angle": "about forty five", "distance": "two meters, please",
-           "image": "yes please", "confirmation": "yes"}  # fmt: skip
+           "traversal": "into it", "target": "the kitchen", "image": "yes please",
+           "confirmation": "yes"}  # fmt: skip
 DEMO_EPISODES: tuple[EpisodeSpec, ...] = (
     EpisodeSpec("go straight three feet", "move forward 3 feet", _PERSON, DEMO_START, "act-move"),
     EpisodeSpec("please take a photo", "send image", _PERSON, id="act-photo"),
     EpisodeSpec("move forward a bit", "move forward 2 meters", _PERSON, id="ask-distance"),
     EpisodeSpec("turn a little", "turn left 45 degrees", _PERSON, id="ask-direction"),
+    EpisodeSpec("turn around", "turn 180 degrees", _PERSON, id="act-turn"),
+    EpisodeSpec("head to the kitchen", "move into kitchen", _PERSON, id="ask-traversal"),
     EpisodeSpec("can you turn to face south please", "turn to face south", _PERSON, id="act-face"),
-    EpisodeSpec("turn to your right 90 degrees", "turn right 90 degrees", _PERSON, id="act-turn"),
 )
 """A short scripted run that acts on clear commands and asks on vague ones; the answers are a
 person's words, read through the grammar."""

@@ -22,7 +22,7 @@ from asktoact.sim import SimConfig, make_env  # noqa: E402
 
 from asktoact import recording as R  # noqa: E402
 from asktoact.cli import main  # noqa: E402
-from asktoact.demo import cached_model, terminal_commands  # noqa: E402
+from asktoact.demo import DEMO_EPISODES, cached_model, terminal_commands  # noqa: E402
 from asktoact.runner import (  # noqa: E402
     EpisodeRunner,
     EpisodeSpec,
@@ -173,7 +173,7 @@ def test_demo_cli_prints_a_line_per_episode(model_dir, tmp_path, capsys):
     out = capsys.readouterr().out
     assert rc == 0
     lines = [line for line in out.splitlines() if line.startswith("[")]
-    assert len(lines) == 6 and all(" -> " in line for line in lines)
+    assert len(lines) == len(DEMO_EPISODES) and all(" -> " in line for line in lines)
     assert rec.stat().st_size > 10_000
 
 
