@@ -20,12 +20,12 @@ import re
 from dataclasses import dataclass, field
 
 from asktoact.grounding.labels import COMPASS, COMPASS_YAW_DEG, normalize_place
-from asktoact.sim import constants as C
+from asktoact.grounding.numbers import NUMBER_WORD_PATTERN, parse_number
 from asktoact.sim.places import PlaceGraph, doorway_sides, is_hallway, object_approaches
+from asktoact.sim.raycast import clear_ahead
 from asktoact.sim.world import Doorway, Room, heading_to, yaw_wrap_deg
 
 Point = tuple[float, float]
-WALL_GAP = 0.3  # a "move to the wall" stops with the robot's front this far from it (m)
 FUZZY_CUTOFF = 0.86  # difflib ratio for typo-tolerant name matching
 SECTORS = {"ahead": 0.0, "left": 90.0, "right": -90.0, "behind": 180.0}
 START_WORDS = (
@@ -72,58 +72,6 @@ def current_room(graph: PlaceGraph, pose: dict) -> Room:
         return math.hypot(max(r.x0 - x, 0, x - r.x1), max(r.y0 - y, 0, y - r.y1))
 
     return min(graph.spec.rooms, key=gap)
-
-
-def ray_distance(graph: PlaceGraph, x: float, y: float, yaw_deg: float) -> float:
-    """Distance from (x, y) along ``yaw_deg`` to the first wall or collidable object."""
-    dx, dy = math.cos(math.radians(yaw_deg)), math.sin(math.radians(yaw_deg))
-    best = 1e3
-    for w in graph.spec.walls():
-        t = _ray_box(x, y, dx, dy, w.center[0], w.center[1], w.half_size[0], w.half_size[1])
-        best = min(best, t)
-    for o in graph.obstacles:
-        if o.half is None:
-            t = _ray_circle(x, y, dx, dy, o.x, o.y, o.radius)
-        else:  # into the object's frame
-            c, s = math.cos(-o.yaw), math.sin(-o.yaw)
-            lx, ly = c * (x - o.x) - s * (y - o.y), s * (x - o.x) + c * (y - o.y)
-            t = _ray_box(lx, ly, c * dx - s * dy, s * dx + c * dy, 0.0, 0.0, *o.half)
-        best = min(best, t)
-    return best
-
-
-def _ray_box(x, y, dx, dy, cx, cy, hx, hy) -> float:
-    t0, t1 = 0.0, math.inf
-    for p, d, lo, hi in ((x, dx, cx - hx, cx + hx), (y, dy, cy - hy, cy + hy)):
-        if abs(d) < 1e-12:
-            if not lo <= p <= hi:
-                return math.inf
-            continue
-        a, b = (lo - p) / d, (hi - p) / d
-        t0, t1 = max(t0, min(a, b)), min(t1, max(a, b))
-    return t0 if t0 <= t1 else math.inf
-
-
-def _ray_circle(x, y, dx, dy, cx, cy, r) -> float:
-    fx, fy = x - cx, y - cy
-    b = fx * dx + fy * dy
-    c = fx * fx + fy * fy - r * r
-    disc = b * b - c
-    if disc < 0:
-        return math.inf
-    t = -b - math.sqrt(disc)
-    return t if t >= 0 else (0.0 if c <= 0 else math.inf)
-
-
-def clear_ahead(graph: PlaceGraph, pose: dict, yaw_deg: float) -> float:
-    """How far the robot can drive along ``yaw_deg`` and stop ``WALL_GAP`` short of a hit."""
-    side = C.FOOTPRINT_HALF[1]
-    lx, ly = -math.sin(math.radians(yaw_deg)), math.cos(math.radians(yaw_deg))
-    hits = [
-        ray_distance(graph, pose["x"] + k * side * lx, pose["y"] + k * side * ly, yaw_deg)
-        for k in (-1.0, 0.0, 1.0)
-    ]
-    return max(0.0, min(hits) - C.FOOTPRINT_HALF[0] - WALL_GAP)
 
 
 # ------------------------------------------------------------------ named places
@@ -330,6 +278,77 @@ def _place_point(graph: PlaceGraph, kind: str, name: str) -> Point:
     return spec.places()[name]
 
 
+# ------------------------------------------------------------------ objects by description
+
+_ORDINAL = re.compile(r"^(?P<o>nearest|closest|first|farthest|furthest|second|next|other)\s+")
+_SIDE = re.compile(
+    r"\s+(?:(?:directly |straight |that is )?(?:ahead|in front)(?: of you)?|behind you"
+    r"|(?:on|to|at) (?:the |your )?(?:left|right)(?: side)?(?: of you)?)$"
+)
+_AROUND = re.compile(r"^(?:(?:right|left|far|near) side of|past|around|beyond|front of)\s+")
+_NOT_OBJECTS = {"room", "hallway", "hall", "space", "doorway", "door", "wall", "alley", "you"}
+_CLOSER = re.compile(
+    rf"^(?:(?P<n>{NUMBER_WORD_PATTERN})\s*(?P<unit>feet|foot|ft|meters?|m)?\s+)?"
+    r"(?:closer to|towards?|away from|from)\s+(?P<what>.+)$"
+)
+
+
+def describe_object(graph: PlaceGraph, pose: dict, text: str):
+    """(object, how) for "the nearest orange cone on the right", "bucket with rope", or None."""
+    m = _ORDINAL.match(text)
+    ordinal = m.group("o") if m else ""
+    rest = text[m.end() :] if m else text
+    side = _SIDE.search(rest)
+    sector = sector_of(side.group(0)) if side else None
+    core = _AROUND.sub("", rest[: side.start()] if side else rest)
+    words = [w.rstrip("s") for w in re.findall(r"[a-z0-9]+", core)]
+    if not words or words[-1] in _NOT_OBJECTS:
+        return None
+    objs = graph.spec.objects
+
+    def names(o) -> set[str]:
+        return {w.rstrip("s") for n in (o.name, *o.aliases) for w in n.split()}
+
+    cands = [o for o in objs if set(words) <= names(o)] or [
+        o for o in objs if words[-1] in names(o)
+    ]
+    if not cands:
+        return None
+    here = (pose["x"], pose["y"])
+    ranked = sorted(cands, key=lambda o: _sector_cost(pose, (o.x, o.y), sector))
+    if ordinal in ("farthest", "furthest"):
+        ranked = sorted(cands, key=lambda o: -math.dist(here, (o.x, o.y)))
+    k = 1 if ordinal in ("second", "other") and len(ranked) > 1 else 0
+    return ranked[k]
+
+
+def object_phrase_target(graph: PlaceGraph, pose: dict, text: str) -> Target | None:
+    """Objects described rather than named; "3 feet closer to X"; "halfway to X"."""
+    m = _CLOSER.match(text)
+    halfway = text.startswith("halfway to ")
+    core = m.group("what") if m else text[len("halfway to ") :] if halfway else text
+    hit = lookup(graph, core)
+    point = _place_point(graph, *hit) if hit else None
+    obj = None if point else describe_object(graph, pose, core)
+    if obj is not None:
+        point = (obj.x, obj.y)
+    if point is None:
+        return None
+    what = hit[1] if hit else obj.name
+    if not (m or halfway):
+        return place_target(graph, *(hit or ("object", obj.name)), "to", pose)
+    yaw = heading_to(pose["x"], pose["y"], *point)
+    room_left = math.dist((pose["x"], pose["y"]), point) - graph.clearance - 0.3
+    dist = room_left / 2 if halfway else room_left
+    if m and m.group("n"):
+        scale = 0.3048 if (m.group("unit") or "feet").startswith("f") else 1.0
+        dist = min(dist, (parse_number(m.group("n")) or 0.0) * scale)
+    if m and "away" in text:
+        return place_target(graph, *(hit or ("object", obj.name)), "to", pose)
+    dist = max(0.0, min(dist, clear_ahead(graph, {**pose, "yaw_deg": yaw}, yaw)))
+    return Target(f"{dist:.2f} m towards {what}", yaw_deg=yaw, straight=dist)
+
+
 # ------------------------------------------------------------------ the resolver
 
 _RELATIVE = (
@@ -353,6 +372,10 @@ def resolve(graph: PlaceGraph, mode: str, target: str, pose: dict) -> Target | U
     hit = lookup(graph, text)
     if hit is not None:
         return place_target(graph, hit[0], hit[1], mode, pose)
+    if _CLOSER.match(text) or text.startswith("halfway to "):
+        described = object_phrase_target(graph, pose, text)
+        if described is not None:
+            return described
     for pattern, fn in _RELATIVE:
         if pattern.search(text):
             return fn(graph, pose, text)
@@ -368,4 +391,7 @@ def resolve(graph: PlaceGraph, mode: str, target: str, pose: dict) -> Target | U
         return adjacent_room_target(graph, pose, text, True)
     if re.search(r"\b(room|space)\b", text):
         return adjacent_room_target(graph, pose, text, False)
+    described = object_phrase_target(graph, pose, text)
+    if described is not None:
+        return described
     return Unresolved(f"no place, object or landmark called {text!r} in {graph.spec.name!r}")

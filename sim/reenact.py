@@ -4,7 +4,8 @@ A trial starts at its world's default start place (``main`` trials in the ``main
 ``train`` trials in the ``train`` alley). Before each row's label runs, the robot's pose is the
 row's command-time pose and its front-camera frame the row's command-time frame; then the gold
 label executes from there, and whatever it did (``ok``, ``blocked``, ``unresolved`` ...) is where
-the next row starts. Translations the dataset drops for having no iSCOUT image before them
+the next row starts (after a blocked drive the robot first backs off 10 cm, as SCOUT's robot
+navigator stopped short of walls). Translations the dataset drops for having no iSCOUT image before them
 (they come first in a trial) are executed too, so the poses of the rows after them follow what
 the real robot did, but they get no record.
 
@@ -27,6 +28,7 @@ from asktoact.sim.frameindex import frame_relpath
 from asktoact.errors import CorpusError
 
 NO_IMAGE = "__no_image__"
+BACK_OFF_M = 0.1  # metres driven away from a wall after a blocked move
 
 
 @dataclass
@@ -127,9 +129,11 @@ def _step(env: Env, world: str, row: dict, cfg: ReenactConfig, out_dir) -> dict 
             record["frame"] = rel
     t0 = time.perf_counter()
     result = env.execute(row["label"])
+    first_bad = next((a for a in result.actions if a.status != "ok"), None)
+    if first_bad is not None and first_bad.status == "blocked":
+        back_off(env, first_bad.action)
     if record is None:
         return None
-    first_bad = next((a for a in result.actions if a.status != "ok"), None)
     record.update(
         status=result.status,
         reason=first_bad.reason if first_bad else "",
@@ -138,6 +142,15 @@ def _step(env: Env, world: str, row: dict, cfg: ReenactConfig, out_dir) -> dict 
         wall_seconds=round(time.perf_counter() - t0, 4),
     )
     return record
+
+
+def back_off(env: Env, action: dict, metres: float = BACK_OFF_M) -> None:
+    """After a blocked drive, back away from the contact, as SCOUT's robot navigator stopped
+    short of walls; the next row then starts free instead of pressed against the wall."""
+    if action.get("kind") not in ("move", "goto"):
+        return
+    sign = 1.0 if action.get("direction") == "back" else -1.0
+    env.controller.move(sign * metres)
 
 
 def _write_png(path: Path, frame) -> None:

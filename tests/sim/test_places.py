@@ -8,9 +8,10 @@ import pytest
 from asktoact.grounding.labels import Action, parse_label
 from asktoact.sim import WORLDS, SimConfig, load_world_spec, make_env
 from asktoact.sim import constants as C
-from asktoact.sim.landmarks import WALL_GAP, Unresolved, lookup, ray_distance, resolve
+from asktoact.sim.landmarks import Unresolved, lookup, resolve
 from asktoact.sim.navigation import place_graph, reparse
 from asktoact.sim.places import build_place_graph, object_approaches
+from asktoact.sim.raycast import WALL_GAP, ray_distance
 from asktoact.sim.world import heading_to, yaw_wrap_deg
 
 
@@ -153,3 +154,15 @@ def test_run_on_targets_split_into_clauses():
     parts = reparse(Action("face", landmark="north move forward 3 feet"))
     assert [p.kind for p in parts] == ["face", "move"] and parts[0].heading == "north"
     assert reparse(Action("goto", mode="to", target="kitchen")) is None
+
+
+def test_described_objects_and_closer_to():
+    g = build_place_graph(load_world_spec("train"))
+    west_end = {"x": 3.0, "y": 1.5, "yaw_deg": 0.0}
+    assert "yellow cone" in resolve(g, "to", "farthest cone", west_end).what
+    assert "alley cone 1" in resolve(g, "to", "nearest orange cone", west_end).what
+    t = resolve(g, "to", "three feet closer to the yellow cone", west_end)
+    assert t.straight == pytest.approx(3 * 0.3048) and abs(t.yaw_deg) < 5.0
+    house = build_place_graph(load_world_spec("main"))
+    assert resolve(house, "to", "bucket with rope", west_end).face == (4.0, 1.0)
+    assert isinstance(resolve(house, "to", "yellow cone on right", west_end), Unresolved)
