@@ -75,9 +75,11 @@ def run(args: argparse.Namespace) -> int:
         return 0
     r = out["reenact"]
     print(f"machine: {out['cpu_count']} CPUs, {out['workers']} worker processes")
-    print(f"re-enact {r['trials']} trials ({r['rows']} rows, {r['frames']} frames "
-          f"{r['size']}x{r['size']}): {r['wall_seconds']:.1f} s wall, {r['trials_per_s']:.2f} "
-          f"trials/s, {r['rows_per_s']:.1f} rows/s; gold ok {100 * r['gold_ok_share']:.1f}%")  # fmt: skip
+    print(
+        f"re-enact {r['trials']} trials ({r['rows']} rows, {r['frames']} frames "
+        f"{r['size']}x{r['size']}): {r['wall_seconds']:.1f} s wall, {r['trials_per_s']:.2f} "
+        f"trials/s, {r['rows_per_s']:.1f} rows/s; gold ok {100 * r['gold_ok_share']:.1f}%"
+    )
     if "eval_exec" in out:
         e = out["eval_exec"]
         print(f"eval-exec {e['rows']} rows ({e['missing_poses']} without a pose): "

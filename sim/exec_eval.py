@@ -328,6 +328,8 @@ def format_exec_summary(summary: dict) -> str:
         for kind, ks in s["by_kind"].items():
             lines.append(line("", kind, ks))
     if "wall_seconds" in summary:
-        lines.append(f"wall {summary['wall_seconds']:.1f} s ({summary['pose_seconds']:.1f} s for "
-                     f"poses from {summary['pose_source']}), {summary['workers']} workers")  # fmt: skip
+        lines.append(
+            f"wall {summary['wall_seconds']:.1f} s ({summary['pose_seconds']:.1f} s for "
+            f"poses from {summary['pose_source']}), {summary['workers']} workers"
+        )
     return "\n".join(lines)

@@ -5,11 +5,12 @@ A trial starts at its world's default start place (``main`` trials in the ``main
 row's command-time pose and its front-camera frame the row's command-time frame; then the gold
 label executes from there, and whatever it did (``ok``, ``blocked``, ``unresolved`` ...) is where
 the next row starts (after a blocked drive the robot first backs off 10 cm, as SCOUT's robot
-navigator stopped short of walls). Translations the dataset drops for having no iSCOUT image before them
-(they come first in a trial) are executed too, so the poses of the rows after them follow what
-the real robot did, but they get no record.
+navigator stopped short of walls). Translations the dataset drops for having no iSCOUT image
+before them (they come first in a trial) are executed too, so the poses of the rows after them
+follow what the real robot did, but they get no record.
 
-:func:`reenact_trial` returns one record per dataset row (schema in :mod:`asktoact.sim.frameindex`).
+:func:`reenact_trial` returns one record per dataset row (schema:
+:mod:`asktoact.sim.frameindex`); :func:`reenact_all` runs trials in parallel processes.
 """
 
 from __future__ import annotations

@@ -75,8 +75,20 @@ def test_same_label_same_pose_is_deterministic_and_walls_are_nudged():
 
 def test_cli_and_bad_input(inputs, tmp_path, capsys):
     episodes, frames = inputs
-    args = ["eval-exec", "--episodes", str(episodes), "--scout-root", "unused", "--frames",
-            str(frames), "--out", str(tmp_path / "o"), "--workers", "1", "--no-progress"]  # fmt: skip
+    args = [
+        "eval-exec",
+        "--episodes",
+        str(episodes),
+        "--scout-root",
+        "unused",
+        "--frames",
+        str(frames),
+        "--out",
+        str(tmp_path / "o"),
+        "--workers",
+        "1",
+        "--no-progress",
+    ]
     assert main(args) == 0
     assert "ask_to_act" in capsys.readouterr().out
     assert main([*args[:2], str(tmp_path / "none.jsonl"), *args[3:]]) == 2
