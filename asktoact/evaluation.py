@@ -90,6 +90,28 @@ class Scored:
         return [r["label"] for r in self.rows]
 
 
+class MemoModel:
+    """A model whose probabilities are computed once per distinct text within one evaluation
+    (validation and test are scored once; the reruns of the forced and the real episodes
+    overlap)."""
+
+    def __init__(self, model):
+        self.model = model
+        self.classes_ = list(model.classes_)
+        self._memo: dict[str, np.ndarray] = {}
+
+    def predict_proba(self, instructions, images=None) -> np.ndarray:
+        """Raw softmax probabilities, one batch for the texts not seen before."""
+        texts = [str(t) for t in instructions]
+        missing = list(dict.fromkeys(t for t in texts if t not in self._memo))
+        if missing:
+            probs = np.asarray(self.model.predict_proba(missing), dtype=np.float64)
+            self._memo.update(zip(missing, probs, strict=True))
+        if not texts:
+            return np.zeros((0, len(self.classes_)))
+        return np.stack([self._memo[t] for t in texts])
+
+
 def score_rows(model, rows: list[dict]) -> Scored:
     """The model's raw softmax probabilities for each row's instruction."""
     if not rows:
@@ -234,7 +256,7 @@ def evaluate(cfg: EvalConfig, out_dir: str | Path, *, log=print) -> dict:
     from asktoact.grounding.models import load_model
 
     out = Path(out_dir)
-    model, info = load_model(cfg.model), _model_info(cfg.model)
+    model, info = MemoModel(load_model(cfg.model)), _model_info(cfg.model)
     classes = [str(c) for c in model.classes_]
     splits = load_splits(cfg.data, seed=cfg.seed)
     log(
