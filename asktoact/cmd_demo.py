@@ -10,7 +10,9 @@
 from __future__ import annotations
 
 import argparse
+import atexit
 import json
+import signal
 import time
 from collections import Counter
 from pathlib import Path
@@ -85,7 +87,7 @@ def _recorder(args, path: str | None):
         return None
     try:
         cfg = RecordingConfig(path=path, spawn=args.spawn, serve=args.serve,
-                              grpc_port=args.grpc_port, web_port=args.web_port)  # fmt: skip
+                              grpc_port=args.grpc_port)  # fmt: skip
     except ValueError as exc:
         raise AskToActError(str(exc)) from None
     return Recorder(cfg)
@@ -111,19 +113,39 @@ def _setup(args, answers, record_path: str | None, log=print):
     return runner, start
 
 
-def _finish(args, runner, path: str | None) -> None:
+def _web(args, runner):
+    """With --serve: the web viewer page (127.0.0.1) on the run's live gRPC stream."""
+    if not args.serve or runner.recorder is None:
+        return None
+    from asktoact.viewer import WebViewerServer
+
+    server = WebViewerServer(runner.recorder.urls["grpc"], web_port=args.web_port).start()
+    atexit.register(server.stop)  # never leave the viewer server behind
+    signal.signal(signal.SIGTERM, _exit_on_sigterm)
+    print(f"web viewer: {server.url}", flush=True)
+    return server
+
+
+def _exit_on_sigterm(signum, frame):
+    raise SystemExit(128 + signum)
+
+
+def _finish(args, runner, path: str | None, web=None) -> None:
     if runner.recorder is None:
         return
     runner.recorder.close()
     if path:
         size = Path(path).stat().st_size
         print(f"recording: {path} ({size / 1024:.0f} KiB); view it with `rerun {path}`")
-    if args.serve:
-        print(f"web viewer: {runner.recorder.urls.get('web')} (Ctrl-C stops serving)")
+    if web is not None:
+        print(f"serving {web.url} until Ctrl-C", flush=True)
         try:
-            while True:
-                time.sleep(1)
+            while web.process is not None and web.process.alive():
+                time.sleep(0.5)
         except KeyboardInterrupt:
+            pass
+        finally:
+            web.stop()
             print("stopped serving")
 
 
@@ -135,12 +157,13 @@ def run_demo(args) -> int:
     t0 = time.perf_counter()
     answers = KeyboardAnswers() if args.interactive else ScriptedAnswers()
     runner, _ = _setup(args, answers, args.record)
+    web = _web(args, runner)
     specs = terminal_commands() if args.interactive else DEMO_EPISODES
     results = runner.run_all(specs, on_result=lambda r: print(r.line(), flush=True))
     asked = sum(r.asked for r in results)
     print(f"{len(results)} episodes: {len(results) - asked} acted at once, {asked} asked first; "
           f"{time.perf_counter() - t0:.1f} s")  # fmt: skip
-    _finish(args, runner, args.record)
+    _finish(args, runner, args.record, web)
     if args.screenshot and args.record:
         from asktoact.recording import TIMELINE_SIM
         from asktoact.viewer import screenshot_recording
@@ -165,6 +188,7 @@ def run_eval(args) -> int:
     rows = load_split(args.data, args.split)[: args.episodes]
     answers = OracleAnswers() if args.answers == "oracle" else ScriptedAnswers()
     runner, start = _setup(args, answers, args.record, log=lambda m: tqdm.write(m))
+    web = _web(args, runner)
     specs = specs_from_rows(rows, start=start)
     t0 = time.perf_counter()
     with tqdm(total=len(specs), desc="episodes", unit="ep") as bar:
@@ -176,7 +200,7 @@ def run_eval(args) -> int:
 
         write_jsonl(args.out, (r.to_dict() for r in results))
         print(f"episodes: {args.out}")
-    _finish(args, runner, args.record)
+    _finish(args, runner, args.record, web)
     return 0
 
 

@@ -33,6 +33,7 @@ os.environ.setdefault("RERUN_ANALYTICS", "false")  # no usage-data collection, e
 
 import rerun as rr  # noqa: E402
 import rerun.blueprint as rrb  # noqa: E402
+import rerun_bindings  # noqa: E402
 
 APPLICATION_ID = "ask-to-act"
 
@@ -82,9 +83,8 @@ class RecordingConfig:
 
     path: str | None = "recordings/run.rrd"  # the .rrd file; None keeps no file
     spawn: bool = False  # also stream to a native viewer started now
-    serve: bool = False  # also host a gRPC server and the web viewer on 127.0.0.1
+    serve: bool = False  # also host a gRPC server on 127.0.0.1 (the web viewer connects to it)
     grpc_port: int = 9876  # port of the spawned viewer or of the served gRPC server
-    web_port: int = 9090  # port of the served web viewer
     jpeg_quality: int = 85  # camera frames as JPEG; 0 logs raw RGB
     max_pose_samples: int = 60  # robot transforms kept per episode (the trajectory keeps all)
 
@@ -97,9 +97,8 @@ class RecordingConfig:
             raise ValueError("jpeg_quality must be within 0..100")
         if int(self.max_pose_samples) < 2:
             raise ValueError("max_pose_samples must be at least 2")
-        for port in (self.grpc_port, self.web_port):
-            if not 0 < int(port) < 65536:
-                raise ValueError(f"invalid port {port}")
+        if not 0 < int(self.grpc_port) < 65536:
+            raise ValueError(f"invalid port {self.grpc_port}")
 
 
 def blueprint() -> rrb.Blueprint:
@@ -170,15 +169,15 @@ class Recorder:
             sinks.append(server)
             self.urls["grpc"] = server.uri
         self.stream.set_sinks(*sinks, default_blueprint=bp)
-        if cfg.serve:
-            rr.serve_web_viewer(web_port=cfg.web_port, open_browser=False, connect_to=server.uri)
-            self.urls["web"] = f"http://127.0.0.1:{cfg.web_port}/?url={server.uri}"
 
     def close(self) -> None:
-        """Flush and finalise the file (its footer is written here)."""
+        """Flush, and finalise the file (its footer is written here); a served gRPC stream or
+        a spawned viewer's connection stays open until the process ends."""
         self.stream.flush()
         if not (self.config.serve or self.config.spawn):
             self.stream.disconnect()
+        else:  # drops only the file-like sink of the tee, the streaming ones stay live
+            rerun_bindings.finalize_deferred_sinks(recording=self.stream.to_native())
 
     def __enter__(self) -> Recorder:
         return self

@@ -84,9 +84,8 @@ class KeyboardAnswers:
 
     def answer(self, question, spec: EpisodeSpec) -> Answer:
         """Ask in words, read one line (end of input is no answer), parse it."""
-        hint = f" ({' / '.join(question.options)})" if question.options else ""
         try:
-            text = self.read(f"robot: {question.text}{hint}\nyou> ")
+            text = self.read(f"robot: {question.text}\nyou> ")
         except EOFError:
             return Answer(None, None)
         value = parse_person_answer(question, text)

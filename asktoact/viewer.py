@@ -81,29 +81,41 @@ class _Process:
 
 
 class WebViewerServer:
-    """Serve one ``.rrd`` in the Rerun web viewer on 127.0.0.1 (a context manager)."""
+    """Serve the Rerun web viewer on 127.0.0.1 (a context manager).
 
-    def __init__(self, rrd: str | Path, web_port: int | None = None, grpc_port: int | None = None,
-                 log_path: str | Path | None = None):  # fmt: skip
-        if not Path(rrd).is_file():
-            raise AskToActError(f"recording not found: {rrd}")
+    ``source`` is an ``.rrd`` file (served from a gRPC server the CLI starts on ``grpc_port``)
+    or the ``rerun+http://.../proxy`` URL of a live gRPC server to connect the page to.
+    ``renderer="webgl"`` suits software-rendering browsers (the headless test)."""
+
+    def __init__(self, source: str | Path, web_port: int | None = None,
+                 grpc_port: int | None = None, log_path: str | Path | None = None,
+                 renderer: str | None = None):  # fmt: skip
+        self.live = str(source).startswith(("rerun://", "rerun+http://", "rerun+https://"))
+        if not self.live and not Path(source).is_file():
+            raise AskToActError(f"recording not found: {source}")
         self.web_port = web_port or free_port()
-        self.grpc_port = grpc_port or free_port()
-        self.rrd = str(rrd)
-        self.log_path = log_path
+        self.grpc_port = None if self.live else (grpc_port or free_port())
+        self.source = str(source)
+        self.log_path, self.renderer = log_path, renderer
         self.process: _Process | None = None
 
     @property
+    def grpc_url(self) -> str:
+        """The gRPC server the page reads from."""
+        return self.source if self.live else f"rerun+http://127.0.0.1:{self.grpc_port}/proxy"
+
+    @property
     def url(self) -> str:
-        """The page that opens the served recording (WebGL renderer)."""
-        grpc = quote(f"rerun+http://127.0.0.1:{self.grpc_port}/proxy", safe="")
-        return f"http://127.0.0.1:{self.web_port}/?url={grpc}&renderer=webgl"
+        """The page that opens the recording."""
+        extra = f"&renderer={self.renderer}" if self.renderer else ""
+        return f"http://127.0.0.1:{self.web_port}/?url={quote(self.grpc_url, safe='')}{extra}"
 
     def start(self, timeout: float = 30.0) -> WebViewerServer:
         """Start the server and wait until its page answers."""
-        args = ["--serve-web", "--bind", "127.0.0.1", "--web-viewer-port", str(self.web_port),
-                "--port", str(self.grpc_port), self.rrd]  # fmt: skip
-        self.process = _Process(args, self.log_path)
+        args = ["--serve-web", "--bind", "127.0.0.1", "--web-viewer-port", str(self.web_port)]
+        if not self.live:
+            args += ["--port", str(self.grpc_port)]
+        self.process = _Process([*args, self.source], self.log_path)
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             if not self.process.alive():

@@ -102,7 +102,7 @@ def test_keyboard_answers_read_through_the_grammar():
     src = KeyboardAnswers(read=lambda prompt: said.append(prompt) or "about two feet")
     spec = EpisodeSpec("move forward")
     assert src.answer(q, spec).value == "2 feet"
-    assert "How far should I move? (2 feet / 5 feet)" in said[0]
+    assert said == ["robot: How far should I move?\nyou> "]
 
     def eof(prompt):
         raise EOFError

@@ -78,7 +78,7 @@ def test_web_viewer_renders_the_recording(rrd, tmp_path):
             r.abort()
 
     with (
-        WebViewerServer(rrd, log_path=tmp_path / "server.log") as server,
+        WebViewerServer(rrd, log_path=tmp_path / "server.log", renderer="webgl") as server,
         sync_api.sync_playwright() as p,
     ):
         browser = p.chromium.launch(
