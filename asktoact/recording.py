@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 import uuid
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -160,8 +161,9 @@ class Recorder:
             return
         sinks: list = [rr.FileSink(cfg.path)] if cfg.path is not None else []
         if cfg.spawn:
-            self.stream.spawn(port=cfg.grpc_port, connect=False, hide_welcome_screen=True)
-            url = f"rerun+http://127.0.0.1:{cfg.grpc_port}/proxy"
+            from asktoact.viewer import spawn_native_viewer
+
+            url = spawn_native_viewer(cfg.grpc_port)
             sinks.append(rr.GrpcSink(url))
             self.urls["viewer"] = url
         if cfg.serve:
@@ -173,7 +175,10 @@ class Recorder:
     def close(self) -> None:
         """Flush, and finalise the file (its footer is written here); a served gRPC stream or
         a spawned viewer's connection stays open until the process ends."""
-        self.stream.flush()
+        try:
+            self.stream.flush()
+        except RuntimeError as exc:  # a viewer closed or unreachable: the file still completes
+            print(f"warning: rerun stream: {exc}", file=sys.stderr)
         if not (self.config.serve or self.config.spawn):
             self.stream.disconnect()
         else:  # drops only the file-like sink of the tee, the streaming ones stay live

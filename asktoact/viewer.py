@@ -19,6 +19,7 @@ import shutil
 import signal
 import socket
 import subprocess
+import sys
 import time
 import urllib.request
 from pathlib import Path
@@ -140,6 +141,35 @@ class WebViewerServer:
 
     def __exit__(self, *exc) -> None:
         self.stop()
+
+
+def spawn_native_viewer(port: int, timeout: float = 15.0) -> str:
+    """Start the native viewer (a window, bound to 127.0.0.1) that outlives this process, and
+    return its gRPC URL once it listens. Needs a display on Linux."""
+    if sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    ):
+        raise AskToActError(
+            "--spawn needs a display (DISPLAY or WAYLAND_DISPLAY is unset); use --serve for the "
+            "web viewer, or open the .rrd later with `rerun FILE.rrd`"
+        )
+    proc = subprocess.Popen(
+        [_rerun_cli(), "--bind", "127.0.0.1", "--port", str(port), "--hide-welcome-screen"],
+        env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )  # fmt: skip
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            raise AskToActError("the native rerun viewer exited at start")
+        try:
+            with socket.create_connection(("127.0.0.1", port), timeout=1):
+                return f"rerun+http://127.0.0.1:{port}/proxy"
+        except OSError:
+            time.sleep(0.2)
+    raise AskToActError(
+        f"the native rerun viewer did not listen on port {port} within {timeout:.0f} s"
+    )
 
 
 def _connect(port: int, process: _Process, timeout: float):

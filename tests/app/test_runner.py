@@ -203,3 +203,10 @@ def test_run_cli_evaluates_and_records(model_dir, tmp_path, capsys):
     assert len(out.read_text().splitlines()) == 3
     data = R.read_recording(rec)
     assert [row["episode"] for row in data[R.CANDIDATES_PROBS]] == [0, 1, 2]
+
+
+def test_spawn_without_a_display_is_a_clear_error(model_dir, tmp_path, capsys, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    rc = main(["demo", "--spawn", "--model", str(model_dir), "--record", str(tmp_path / "s.rrd")])
+    assert rc == 2 and "--spawn needs a display" in capsys.readouterr().err
