@@ -8,6 +8,7 @@ import json
 import os
 import shutil
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -205,6 +206,7 @@ def test_run_cli_evaluates_and_records(model_dir, tmp_path, capsys):
     assert [row["episode"] for row in data[R.CANDIDATES_PROBS]] == [0, 1, 2]
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the display check is Linux's")
 def test_spawn_without_a_display_is_a_clear_error(model_dir, tmp_path, capsys, monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
