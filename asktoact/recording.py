@@ -30,7 +30,9 @@ from pathlib import Path
 
 import numpy as np
 
-os.environ.setdefault("RERUN_ANALYTICS", "false")  # no usage-data collection, ever
+# The project-wide convention; the rerun binaries read their opt-out from rerun's config file,
+# which asktoact.viewer sets (`rerun analytics disable`) before it starts any viewer.
+os.environ.setdefault("RERUN_ANALYTICS", "false")
 
 import rerun as rr  # noqa: E402
 import rerun.blueprint as rrb  # noqa: E402

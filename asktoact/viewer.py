@@ -1,7 +1,7 @@
 """Rerun viewer processes for a finished recording: the web viewer, and headless screenshots.
 
 Both run the ``rerun`` CLI of the installed rerun-sdk bound to 127.0.0.1, with usage-data
-collection off, in their own process group so that stopping one stops the viewer binary that
+collection off (``rerun analytics disable``), in their own process group so that stopping one stops the viewer binary that
 the ``rerun`` wrapper script starts, not only the wrapper.
 
 - :class:`WebViewerServer` serves an ``.rrd`` in the web viewer
@@ -44,7 +44,18 @@ def _rerun_cli() -> str:
     return exe
 
 
+_ANALYTICS_OFF = False
+
+
 def _env() -> dict[str, str]:
+    """The viewer's environment, after turning rerun's usage-data collection off.
+
+    The rerun binaries read the opt-out from rerun's config file, not from an environment
+    variable, so ``rerun analytics disable`` (idempotent) runs once before the first viewer."""
+    global _ANALYTICS_OFF
+    if not _ANALYTICS_OFF:
+        subprocess.run([_rerun_cli(), "analytics", "disable"], capture_output=True, check=False)
+        _ANALYTICS_OFF = True
     return {**os.environ, "RERUN_ANALYTICS": "false"}
 
 
