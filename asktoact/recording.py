@@ -46,12 +46,9 @@ TIMELINE_SIM = "sim_time"
 
 # ---------------------------------------------------------------- entity paths
 WORLD = "world"
-WORLD_PARTS = {  # box kind (sim's world.boxes()) -> entity
-    "wall": "world/walls",
-    "doorway": "world/doorways",
-    "object": "world/objects",
-    "floor": "world/floors",
-}
+WORLD_PARTS = {"wall": "world/walls", "doorway": "world/doorways", "object": "world/objects",
+               "floor": "world/floors"}  # fmt: skip
+"""Box kind (sim's ``world.boxes()``) -> entity."""
 ROBOT = "world/robot"
 ROBOT_BODY = "world/robot/body"
 ROBOT_HEADING = "world/robot/heading"
@@ -72,12 +69,9 @@ EPISODE_RECORD = "episode/record"
 ROBOT_HALF_SIZE = (0.254, 0.215, 0.09)  # the Jackal's footprint (sim/constants.FOOTPRINT_HALF)
 ROBOT_Z = 0.09
 STATUS_LEVEL = {"ok": "INFO", "blocked": "WARN", "timeout": "WARN", "unsupported": "ERROR"}
-KIND_COLOR = {  # fallback colours when a box carries none
-    "wall": (170, 170, 180, 255),
-    "doorway": (90, 200, 120, 120),
-    "object": (220, 140, 60, 255),
-    "floor": (235, 230, 215, 60),
-}
+KIND_COLOR = {"wall": (170, 170, 180, 255), "doorway": (90, 200, 120, 120),
+              "object": (220, 140, 60, 255), "floor": (235, 230, 215, 60)}  # fmt: skip
+"""Fallback colours when a box carries none."""
 
 
 @dataclass
@@ -194,17 +188,12 @@ class Recorder:
 
     # ------------------------------------------------------------ static world
     def _log_robot_shape(self) -> None:
-        s = self.stream
-        s.log(
-            ROBOT_BODY,
-            rr.Boxes3D(half_sizes=[ROBOT_HALF_SIZE], colors=[(40, 40, 40)], fill_mode="solid"),
-            static=True,
+        body = rr.Boxes3D(half_sizes=[ROBOT_HALF_SIZE], colors=[(40, 40, 40)], fill_mode="solid")
+        arrow = rr.Arrows3D(
+            origins=[(0, 0, ROBOT_Z)], vectors=[(0.5, 0, 0)], colors=[(230, 60, 40)]
         )
-        s.log(
-            ROBOT_HEADING,
-            rr.Arrows3D(origins=[(0, 0, ROBOT_Z)], vectors=[(0.5, 0, 0)], colors=[(230, 60, 40)]),
-            static=True,
-        )
+        self.stream.log(ROBOT_BODY, body, static=True)
+        self.stream.log(ROBOT_HEADING, arrow, static=True)
 
     def log_world(self, boxes: Sequence[dict]) -> None:
         """Log the world's boxes ({name, kind, center, half_size, rgba}) once, as static data."""

@@ -22,6 +22,7 @@ import numpy as np
 
 from asktoact.grounding.labels import canonicalize, parse_answer
 from asktoact.policy import oracle_answer
+from asktoact.sim.render import RenderUnavailable
 
 
 @dataclass
@@ -185,7 +186,7 @@ class EpisodeRunner:
     def _frame(self) -> np.ndarray | None:
         try:
             return self.env.render("front")
-        except Exception:  # no GL context: text-only episodes still run
+        except RenderUnavailable:  # no GL context: text-only episodes still run
             return None
 
     def _probs(self, text: str, frame: np.ndarray | None) -> np.ndarray:

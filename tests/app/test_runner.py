@@ -113,6 +113,12 @@ def test_keyboard_answers_read_through_the_grammar():
     assert parse_person_answer(confirm, "yes do it") == "yes"
     assert parse_person_answer(confirm, "nope") == "no"
     assert parse_person_answer(q, "   ") is None
+    where = Question(
+        "target", "target", "Where should I go, kitchen or foyer?", ("kitchen", "foyer")
+    )
+    assert parse_person_answer(where, "the kitchen") == "kitchen"
+    way = Question("direction", "direction", "Which way should I turn, left or right?")
+    assert parse_person_answer(way, "umm to the left") == "left"
 
 
 def test_terminal_commands_end_cleanly_at_end_of_input():
