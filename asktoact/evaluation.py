@@ -241,6 +241,18 @@ def _typer(cfg: EvalConfig, val: Scored, classes, info: dict) -> QuestionTyper:
                               source=f"mined on validation from {info['model_name']}")  # fmt: skip
 
 
+def _code_version() -> str | None:
+    """The git commit of the code that produced the numbers (None outside a checkout)."""
+    import subprocess
+
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).resolve().parent,
+                             capture_output=True, text=True, timeout=5, check=False)  # fmt: skip
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None
+
+
 def _notes(cfg: EvalConfig, info: dict, typer: QuestionTyper) -> list[str]:
     notes = []
     if cfg.mechanism == "rerun" and not info.get("clar_aug"):
@@ -278,7 +290,8 @@ def evaluate(cfg: EvalConfig, out_dir: str | Path, *, log=print) -> dict:
                        "ask_all_accuracy": float(if_asked.mean()),
                        "ask_helps_rate": float(ask_helps(now, if_asked).mean())},
         "sweep": points, "question_map_source": typer.source,
-        "question_map_pairs": len(typer.pair_types), "notes": _notes(cfg, info, typer),
+        "question_map_pairs": len(typer.pair_types),
+        "code_version": _code_version(), "notes": _notes(cfg, info, typer),
     })  # fmt: skip
     write_jsonl(out / EPISODES_FILE, episodes)
     write_json(out / METRICS_FILE, metrics)
