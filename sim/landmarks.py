@@ -180,7 +180,11 @@ def _sector_cost(pose: dict, p: Point, sector: str | None) -> float:
 def pick_doorway(graph: PlaceGraph, pose: dict, text: str, want=None) -> Doorway | None:
     """The doorway of the current room a phrase points at ("on the left", "other", "second")."""
     here = current_room(graph, pose).name
-    cands = [d for d in graph.spec.doorways if here in d.rooms and (want is None or want(d, here))]
+    cands = [
+        d
+        for d in graph.spec.doorways
+        if here in d.rooms and graph.traversable(d.name) and (want is None or want(d, here))
+    ]
     if not cands:
         return None
     sector = sector_of(text)

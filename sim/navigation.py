@@ -28,6 +28,7 @@ if TYPE_CHECKING:
 
 MIN_SEGMENT_M = 0.03  # waypoints closer than this are skipped
 MIN_TURN_DEG = 0.5  # heading changes smaller than this are not turned
+BACK_OFF_M = 0.15  # reverse this far when a turn towards a waypoint is blocked, then retry
 _RUN_ON = re.compile(r"\s+(?=(?:move|turn|go|stop|face|send|take|image|photo)\b)")
 _HEADING_DISTANCE = re.compile(
     r"^(?P<h>north|south|east|west|north ?east|north ?west|south ?east|south ?west)\s+(?P<d>.+)$"
@@ -90,6 +91,11 @@ def follow(env: Env, waypoints: list[tuple[float, float]]) -> Outcome:
         if dist < MIN_SEGMENT_M:
             continue
         turned = turn_to(env, heading_to(p["x"], p["y"], x, y))
+        if turned.status == "blocked":  # a corner swept into something: back off, try again
+            env.controller.move(-BACK_OFF_M)
+            p = env.pose
+            turned = turn_to(env, heading_to(p["x"], p["y"], x, y))
+            dist = math.hypot(x - p["x"], y - p["y"])
         if turned.status != "ok":
             return Outcome(turned.status, f"turning to waypoint {k}: {turned.reason}")
         m = env.controller.move(dist)

@@ -110,6 +110,7 @@ class PlaceGraph:
     edges: dict[str, dict[str, float]] = field(default_factory=dict)
     obstacles: list[Footprint] = field(default_factory=list)
     room_obstacles: dict[str, list[Footprint]] = field(default_factory=dict)
+    open_doorways: set[str] = field(default_factory=set)
 
     # ------------------------------------------------------------ free space
 
@@ -172,6 +173,20 @@ class PlaceGraph:
                 return best[1]
         return None
 
+    def traversable(self, doorway: str) -> bool:
+        """True when the graph crosses this doorway (no object blocks either side)."""
+        return doorway in self.open_doorways
+
+    def doorway_at(self, x: float, y: float) -> str | None:
+        """The traversable doorway whose opening (out to the standoff points) holds (x, y)."""
+        for d in self.spec.doorways:
+            across, along = (y, x) if d.axis == "x" else (x, y)
+            lo, hi = d.span
+            inside = lo <= along <= hi and abs(across - d.line) < self.config.door_standoff - 0.05
+            if inside and self.traversable(d.name):
+                return d.name
+        return None
+
     # ------------------------------------------------------------ planning
 
     def _links(self, p: Point, rooms: set[str], skip: float) -> dict[str, float]:
@@ -192,7 +207,16 @@ class PlaceGraph:
         points = {k: (n.x, n.y) for k, n in self.nodes.items()}
         start_rooms = {r.name for r in self.rooms_at(*start, slack=0.15)}
         points["@start"] = start
-        adj["@start"] = self._links(start, start_rooms, self.clearance)
+        door = self.doorway_at(*start)
+        if door is not None:  # standing in an opening: leave it square, through a side node
+            start_rooms = set()
+            adj["@start"] = {
+                k: math.dist(start, (n.x, n.y))
+                for k, n in self.nodes.items()
+                if n.kind == "doorway" and n.place == door
+            }
+        else:
+            adj["@start"] = self._links(start, start_rooms, self.clearance)
         for i, g in enumerate(goals):
             key = f"@goal{i}"
             points[key], adj[key] = g, {}
@@ -305,8 +329,12 @@ def build_place_graph(spec: WorldSpec, config: PlaceConfig | None = None) -> Pla
             g.nodes[key] = Node(key, room.name, "free", room.name, x, y)
     door_pairs = []
     for d in spec.doorways:
+        sides = doorway_sides(g, d.name)
+        if not all(g.clear_of_objects(x, y, r) for r, (x, y) in sides.items()):
+            continue  # blocked by an object (the stairwell's stairs): not traversable
+        g.open_doorways.add(d.name)
         keys = []
-        for room_name, (x, y) in doorway_sides(g, d.name).items():
+        for room_name, (x, y) in sides.items():
             key = f"door:{d.name}:{room_name}"
             g.nodes[key] = Node(key, d.name, "doorway", room_name, x, y)
             keys.append(key)
