@@ -80,14 +80,14 @@ def _size(text: str) -> tuple[int, int]:
     return w, h
 
 
-def _recorder(args, path: str | None):
+def _recorder(args, path: str | None, focus=None):
     from asktoact.recording import Recorder, RecordingConfig
 
     if path is None and not (args.spawn or args.serve):
         return None
     try:
         cfg = RecordingConfig(path=path, spawn=args.spawn, serve=args.serve,
-                              grpc_port=args.grpc_port)  # fmt: skip
+                              grpc_port=args.grpc_port, focus=focus)  # fmt: skip
     except ValueError as exc:
         raise AskToActError(str(exc)) from None
     return Recorder(cfg)
@@ -108,7 +108,7 @@ def _setup(args, answers, record_path: str | None, log=print):
         raise AskToActError(str(exc)) from None
     start = args.start or env.world.default_start
     env.reset(seed=args.seed, options={"start": start})
-    recorder = _recorder(args, record_path)
+    recorder = _recorder(args, record_path, focus=(env.pose["x"] + 1.5, env.pose["y"] + 1.5))
     runner = EpisodeRunner(model, agent, env, answers, recorder, RunnerConfig(seed=args.seed))
     return runner, start
 
@@ -168,8 +168,9 @@ def run_demo(args) -> int:
         from asktoact.recording import TIMELINE_SIM
         from asktoact.viewer import screenshot_recording
 
-        shots = screenshot_recording(args.record, args.screenshot, timeline=TIMELINE_SIM,
-                                     time_s=runner.recorder.sim_offset)  # fmt: skip
+        asked = [r.index for r in results if r.asked] or [len(results) - 1]
+        at = runner.recorder.spans[asked[-1]][1] if results else 0.0  # the last question asked
+        shots = screenshot_recording(args.record, args.screenshot, timeline=TIMELINE_SIM, time_s=at)
         print("screenshots: " + ", ".join(str(p) for p in shots.values()))
     return 0
 

@@ -84,6 +84,7 @@ class RecordingConfig:
     grpc_port: int = 9876  # port of the spawned viewer or of the served gRPC server
     jpeg_quality: int = 85  # camera frames as JPEG; 0 logs raw RGB
     max_pose_samples: int = 60  # robot transforms kept per episode (the trajectory keeps all)
+    focus: tuple[float, float] | None = None  # (x, y) the 3D view opens on; None: whole world
 
     def __post_init__(self):
         if self.path is None and not (self.spawn or self.serve):
@@ -98,12 +99,21 @@ class RecordingConfig:
             raise ValueError(f"invalid port {self.grpc_port}")
 
 
-def blueprint() -> rrb.Blueprint:
-    """The default layout: 3D world and dialogue left; cameras, candidates, signals right."""
+def blueprint(focus: tuple[float, float] | None = None) -> rrb.Blueprint:
+    """The default layout: 3D world and dialogue left; cameras, candidates, signals right.
+
+    With ``focus`` (x, y) the 3D view opens looking nearly straight down on that point (the
+    walls are taller than a hallway is wide); without it, it frames the whole world."""
+    eye = None
+    if focus is not None:
+        x, y = (float(v) for v in focus)
+        eye = rrb.EyeControls3D(
+            position=(x, y - 2.5, 12.0), look_target=(x, y, 0.0), eye_up=(0, 0, 1)
+        )
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
-                rrb.Spatial3DView(origin=WORLD, name="World"),
+                rrb.Spatial3DView(origin=WORLD, name="World", eye_controls=eye),
                 rrb.TextLogView(origin=DIALOGUE, name="Dialogue"),
                 row_shares=[3, 2],
             ),
@@ -141,6 +151,7 @@ class Recorder:
     def __init__(self, config: RecordingConfig):
         self.config = config
         self.sim_offset = 0.0  # sim seconds of the episodes already logged
+        self.spans: list[tuple[float, float]] = []  # (start, end) on sim_time of each episode
         self.episode = -1
         self.stream = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
         self.urls: dict[str, str] = {}
@@ -149,7 +160,7 @@ class Recorder:
 
     # ------------------------------------------------------------ sinks
     def _open_sinks(self) -> None:
-        cfg, bp = self.config, blueprint()
+        cfg, bp = self.config, blueprint(self.config.focus)
         if cfg.path is not None:
             Path(cfg.path).parent.mkdir(parents=True, exist_ok=True)
         if cfg.path is not None and not (cfg.spawn or cfg.serve):
@@ -188,9 +199,9 @@ class Recorder:
 
     # ------------------------------------------------------------ static world
     def _log_robot_shape(self) -> None:
-        body = rr.Boxes3D(half_sizes=[ROBOT_HALF_SIZE], colors=[(40, 40, 40)], fill_mode="solid")
+        body = rr.Boxes3D(half_sizes=[ROBOT_HALF_SIZE], colors=[(240, 90, 20)], fill_mode="solid")
         arrow = rr.Arrows3D(
-            origins=[(0, 0, ROBOT_Z)], vectors=[(0.5, 0, 0)], colors=[(230, 60, 40)]
+            origins=[(0, 0, ROBOT_Z)], vectors=[(0.7, 0, 0)], colors=[(255, 220, 0)]
         )
         self.stream.log(ROBOT_BODY, body, static=True)
         self.stream.log(ROBOT_HEADING, arrow, static=True)
@@ -287,7 +298,7 @@ class Recorder:
         if traj:
             strip = [(float(p["x"]), float(p["y"]), 0.02) for p in traj]
             self.stream.log(
-                TRAJECTORY, rr.LineStrips3D([strip], colors=[(30, 120, 230)], radii=[0.03])
+                TRAJECTORY, rr.LineStrips3D([strip], colors=[(30, 120, 230)], radii=[0.05])
             )
         if result.get("end_pose"):
             self._log_pose(result["end_pose"])
@@ -306,6 +317,7 @@ class Recorder:
                   for k, v in values.items()}  # fmt: skip
         values["json"] = json.dumps(record, default=str, ensure_ascii=False)
         self.stream.log(EPISODE_RECORD, rr.AnyValues(**values))
+        self.spans.append((self.sim_offset, self.sim_offset + max(float(duration), 0.0)))
         self.sim_offset += max(float(duration), 0.0) + 0.5  # a visible gap between episodes
 
     # ------------------------------------------------------------ helpers
