@@ -151,8 +151,9 @@ class TransformerClassifier(TextClassifier):
 
         cfg = self.config
         self._setup(label_vocabulary(train_rows))
-        ids = tt.tokenize(self.tokenizer, [r["instruction"] for r in train_rows], cfg.max_length)
-        self.max_length_ = max(len(x) for x in ids) if cfg.fit_max_length else cfg.max_length
+        cap = min(cfg.max_length, self.length_limit())
+        ids = tt.tokenize(self.tokenizer, [r["instruction"] for r in train_rows], cap)
+        self.max_length_ = max(len(x) for x in ids) if cfg.fit_max_length else cap
         y = torch.tensor(label_indices(self.classes_, [r["label"] for r in train_rows]))
         val_ids = val_gold = None
         if val_rows:
@@ -253,6 +254,12 @@ class TransformerClassifier(TextClassifier):
             return self._val_accuracy(logits, val_gold)
 
         self._loop(len(ids), [1] * len(ids), step, params, evaluate)
+
+    def length_limit(self) -> int:
+        """The longest input the loaded model accepts (tokenizer and position embeddings)."""
+        limits = [getattr(self.model.config, "max_position_embeddings", None)]
+        limits.append(getattr(self.tokenizer, "model_max_length", None))
+        return min((int(x) for x in limits if x and x < 1_000_000), default=512)
 
     def _pad_id(self) -> int:
         pad = self.tokenizer.pad_token_id

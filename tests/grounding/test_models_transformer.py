@@ -173,3 +173,16 @@ def test_train_cli_transformer(tiny_model, tmp_path):
     bad = ["train", "--model", "transformer", "--text-model", str(tmp_path / "nothing"),
            "--data", str(data), "--out", str(out), "--epochs", "1", "--quiet"]  # fmt: skip
     assert main(bad) == 2
+
+
+def test_speed_study_times_every_option(tiny_model):
+    from asktoact.grounding.models.speed import speed_study
+
+    result = speed_study(rows(48, 7), text_model=tiny_model, steps=1, batch_size=8)
+    assert len(result) == 6 and all(r["ms_per_batch"] > 0 for r in result)
+    paper, fitted, dynamic = result[0], result[1], result[2]
+    assert paper["mean_width"] == 64  # the paper's 256, capped by the tiny model's positions
+    assert (
+        fitted["mean_width"] < paper["mean_width"] and dynamic["mean_width"] <= fitted["mean_width"]
+    )
+    assert result[-1]["option"].startswith("frozen") and result[-1]["features_once_s"] >= 0
