@@ -149,16 +149,27 @@ def _finish(args, runner, path: str | None, web=None) -> None:
             print("stopped serving")
 
 
+def _scripted(args) -> list:
+    """The scripted episodes, from --start (or the main world's hallway, else the world's own
+    default start)."""
+    from dataclasses import replace
+
+    from asktoact.demo import DEMO_EPISODES, DEMO_START
+
+    start = args.start or (DEMO_START if args.world == "main" else None)
+    return [replace(DEMO_EPISODES[0], start=start), *DEMO_EPISODES[1:]]
+
+
 def run_demo(args) -> int:
     """``ask-to-act demo``."""
-    from asktoact.demo import DEMO_EPISODES, terminal_commands
+    from asktoact.demo import terminal_commands
     from asktoact.runner import KeyboardAnswers, ScriptedAnswers
 
     t0 = time.perf_counter()
     answers = KeyboardAnswers() if args.interactive else ScriptedAnswers()
     runner, _ = _setup(args, answers, args.record)
     web = _web(args, runner)
-    specs = terminal_commands() if args.interactive else DEMO_EPISODES
+    specs = terminal_commands() if args.interactive else _scripted(args)
     results = runner.run_all(specs, on_result=lambda r: print(r.line(), flush=True))
     asked = sum(r.asked for r in results)
     print(f"{len(results)} episodes: {len(results) - asked} acted at once, {asked} asked first; "
