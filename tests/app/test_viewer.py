@@ -128,3 +128,49 @@ def test_headless_viewer_screenshots_each_view(rrd, tmp_path):
     assert _busy(Image.open(shots["Camera at command"])) > 5.0  # the rendered frame is shown
     for name, path in shots.items():
         _keep(path, f"headless-{name.lower().replace(' ', '-')}.png")
+
+
+def _listening(port: int) -> list[str]:
+    """Addresses something listens on at ``port``."""
+    import psutil
+
+    return [c.laddr.ip for c in psutil.net_connections(kind="tcp")
+            if c.status == psutil.CONN_LISTEN and c.laddr.port == port]  # fmt: skip
+
+
+@pytest.mark.slow
+def test_demo_serve_binds_localhost_and_stops_cleanly(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import urllib.request
+
+    from asktoact.grounding.models import make_model
+
+    from asktoact.viewer import free_port
+
+    rows = [{"id": str(i), "instruction": t, "label": lab, "file_name": "x.jpg"}
+            for i, (t, lab) in enumerate(TINY * 3)]  # fmt: skip
+    make_model("tfidf", {"char_ngrams": (0, 0), "max_iter": 200}).fit(rows).save(tmp_path / "m")
+    web, grpc = free_port(), free_port()
+    cmd = [sys.executable, "-m", "asktoact.cli", "demo", "--serve", "--model", str(tmp_path / "m"),
+           "--record", str(tmp_path / "live.rrd"), "--web-port", str(web), "--grpc-port", str(grpc),
+           "--size", "64x48"]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        lines = []
+        for line in proc.stdout:
+            lines.append(line)
+            if line.startswith("serving "):
+                break
+        assert any(line.startswith("web viewer: http://127.0.0.1:") for line in lines), lines
+        with urllib.request.urlopen(f"http://127.0.0.1:{web}/", timeout=5) as r:
+            assert r.status == 200
+        assert _listening(web) == ["127.0.0.1"] and _listening(grpc) == ["127.0.0.1"]
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert _listening(web) == [] and _listening(grpc) == []  # the viewer server went with it
