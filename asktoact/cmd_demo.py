@@ -130,6 +130,13 @@ def _exit_on_sigterm(signum, frame):
     raise SystemExit(128 + signum)
 
 
+def _close(runner, web) -> None:
+    if runner.recorder is not None:
+        runner.recorder.close()
+    if web is not None:
+        web.stop()
+
+
 def _finish(args, runner, path: str | None, web=None) -> None:
     if runner.recorder is None:
         return
@@ -170,7 +177,11 @@ def run_demo(args) -> int:
     runner, _ = _setup(args, answers, args.record)
     web = _web(args, runner)
     specs = terminal_commands() if args.interactive else _scripted(args)
-    results = runner.run_all(specs, on_result=lambda r: print(r.line(), flush=True))
+    try:
+        results = runner.run_all(specs, on_result=lambda r: print(r.line(), flush=True))
+    except KeyboardInterrupt:  # Ctrl-C mid-run: keep a complete file of what ran
+        _close(runner, web)
+        raise
     asked = sum(r.asked for r in results)
     print(f"{len(results)} episodes: {len(results) - asked} acted at once, {asked} asked first; "
           f"{time.perf_counter() - t0:.1f} s")  # fmt: skip
@@ -204,7 +215,11 @@ def run_eval(args) -> int:
     specs = specs_from_rows(rows, start=start)
     t0 = time.perf_counter()
     with tqdm(total=len(specs), desc="episodes", unit="ep") as bar:
-        results = runner.run_all(specs, on_result=lambda r: bar.update(1))
+        try:
+            results = runner.run_all(specs, on_result=lambda r: bar.update(1))
+        except KeyboardInterrupt:
+            _close(runner, web)
+            raise
     wall = time.perf_counter() - t0
     _print_summary(results, wall)
     if args.out:

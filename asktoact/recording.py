@@ -155,6 +155,7 @@ class Recorder:
         self.episode = -1
         self.stream = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
         self.urls: dict[str, str] = {}
+        self.closed = False
         self._open_sinks()
         self._log_robot_shape()
 
@@ -181,7 +182,10 @@ class Recorder:
 
     def close(self) -> None:
         """Flush, and finalise the file (its footer is written here); a served gRPC stream or
-        a spawned viewer's connection stays open until the process ends."""
+        a spawned viewer's connection stays open until the process ends. Idempotent."""
+        if self.closed:
+            return
+        self.closed = True
         try:
             self.stream.flush()
         except RuntimeError as exc:  # a viewer closed or unreachable: the file still completes
