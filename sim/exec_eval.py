@@ -133,8 +133,8 @@ def evaluate_one(env, ep: dict, pose: dict, cfg: ExecEvalConfig) -> dict:
     for key, label in labels.items():
         same = next((k for k in runs if labels[k] == label), None)  # deterministic: reuse
         runs[key] = runs[same] if same else run_from(env, pose, label)
-    out = {"id": ep["id"], "kind": kind_of(ep["gold"]), "asked": bool(ep.get("asked")),
-           "pose": _pose_json(pose), "nudged_m": nudge}  # fmt: skip
+    out = {"id": ep["id"], "world": env.world.name, "kind": kind_of(ep["gold"]),
+           "asked": bool(ep.get("asked")), "pose": _pose_json(pose), "nudged_m": nudge}  # fmt: skip
     for key, label in labels.items():
         r = runs[key]
         entry = {"label": label, "status": r["status"], "end_pose": _pose_json(r["end_pose"]),
