@@ -84,6 +84,7 @@ def train_and_save(
                 "clar_aug": clar_aug,
                 "seed": seed,
                 "config": dataclasses.asdict(clf.config),
+                "text_model_source": getattr(clf, "source_", None),
                 **(settings or {}),
             },
         }

@@ -110,6 +110,7 @@ class TransformerClassifier(TextClassifier):
         self.model = None
         self.tokenizer = None
         self.max_length_ = self.config.max_length
+        self.source_ = self.config.text_model
         self.history: list[dict] = []
         self.log: Callable[[str], None] | None = None
 
@@ -137,6 +138,7 @@ class TransformerClassifier(TextClassifier):
         except (OSError, ValueError) as exc:
             raise ArtifactError(f"cannot load text model {source!r}: {exc}") from None
         self.classes_ = classes
+        self.source_ = str(source)
 
     def _say(self, line: str) -> None:
         if self.log is not None:
@@ -293,7 +295,12 @@ class TransformerClassifier(TextClassifier):
         self.tokenizer.save_pretrained(folder / HF_DIR)
         config = asdict(self.config)
         return write_manifest(
-            folder, self.kind, self.classes_, config=config, max_length=self.max_length_
+            folder,
+            self.kind,
+            self.classes_,
+            config=config,
+            max_length=self.max_length_,
+            text_model_source=self.source_,
         )
 
     @classmethod
