@@ -161,10 +161,10 @@ def write_fig2(path: str | Path, settings: Sequence[dict]) -> Path:
         fontsize=8,
     )
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=6, loc="lower right")
-    fig.tight_layout()
+    # Below the axes, so that many settings never hide a curve.
+    ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=1, frameon=False)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
+    fig.savefig(path, bbox_inches="tight")
     plt.close(fig)
     return path
