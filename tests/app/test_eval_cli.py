@@ -67,6 +67,10 @@ def test_eval_writes_the_report_files(setup, mechanism, policy):
                 "ambiguity_at5", "auroc", "auprc", "sweep"):  # fmt: skip
         assert key in metrics
     assert len(metrics["sweep"]) == 19
+    # The reported episodes and the forced-ask sweep agree at the selected tau (one code path).
+    point = next(p for p in metrics["test_sweep"] if p["tau"] == metrics["tau"])
+    assert point["accuracy"] == pytest.approx(metrics["accuracy"])
+    assert point["qe"] == pytest.approx(metrics["qe"])
     assert metrics["accuracy"] == pytest.approx(sum(e["correct"] for e in episodes) / len(episodes))
     assert metrics["qe"] == pytest.approx(sum(e["asked"] for e in episodes) / len(episodes))
     asked = [e for e in episodes if e["asked"]]
