@@ -92,6 +92,7 @@ class TfidfClassifier(TextClassifier):
         self._vectorizers: list[TfidfVectorizer] = []
         self._coef = np.zeros((0, 0))
         self._intercept = np.zeros(0)
+        self._coef_t: np.ndarray | None = None
 
     def _features(self, texts: Sequence[str]):
         return sp.hstack([v.transform(list(texts)) for v in self._vectorizers]).tocsr()
@@ -114,7 +115,7 @@ class TfidfClassifier(TextClassifier):
             intercept[lr.classes_[0]] = 0.0
         else:
             coef[lr.classes_], intercept[lr.classes_] = lr.coef_, lr.intercept_
-        self._coef, self._intercept = coef, intercept
+        self._coef, self._intercept, self._coef_t = coef, intercept, None
         return self
 
     def predict_proba(self, instructions: Sequence[str], images=None) -> np.ndarray:
@@ -122,7 +123,10 @@ class TfidfClassifier(TextClassifier):
         if not self._vectorizers:
             raise ArtifactError("the TF-IDF model is not fitted")
         X = self._features([str(t) for t in instructions])
-        return softmax(X @ self._coef.T + self._intercept)
+        if self._coef_t is None or self._coef_t.shape[::-1] != self._coef.shape:
+            # sparse @ a transposed view copies the whole matrix on every call (~50 ms)
+            self._coef_t = np.ascontiguousarray(self._coef.T)
+        return softmax(X @ self._coef_t + self._intercept)
 
     def save(self, folder: str | Path) -> Path:
         """Write vocabularies (JSON), arrays (safetensors) and ``model.json`` (last)."""
