@@ -32,7 +32,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run both measurements and print them."""
-    from asktoact.sim.exec_eval import evaluate_episodes
     from asktoact.sim.reenact import ReenactConfig, list_trials, reenact_all
 
     root = args.scout_root or os.environ.get("SCOUT_ROOT")
@@ -62,17 +61,27 @@ def run(args: argparse.Namespace) -> int:
             },  # fmt: skip
         }
         if args.episodes is not None:
-            t0 = time.perf_counter()
-            e = evaluate_episodes(args.episodes, root, Path(tmp) / "eval", frames_dir=frames,
-                                  workers=args.workers, progress=False)  # fmt: skip
-            wall = time.perf_counter() - t0
-            out["eval_exec"] = {"episodes": str(args.episodes), "rows": e["rows"],
-                                "missing_poses": e["missing_poses"],
-                                "wall_seconds": round(wall, 2),
-                                "rows_per_s": round(e["rows"] / wall, 2)}  # fmt: skip
+            out["eval_exec"] = _time_eval_exec(args, root, frames, Path(tmp) / "eval")
     if args.json:
         print(json.dumps(out, indent=2))
-        return 0
+    else:
+        _print(out)
+    return 0
+
+
+def _time_eval_exec(args: argparse.Namespace, root: str, frames: Path, out_dir: Path) -> dict:
+    from asktoact.sim.exec_eval import evaluate_episodes
+
+    t0 = time.perf_counter()
+    e = evaluate_episodes(args.episodes, root, out_dir, frames_dir=frames, workers=args.workers,
+                          progress=False)  # fmt: skip
+    wall = time.perf_counter() - t0
+    return {"episodes": str(args.episodes), "rows": e["rows"],
+            "missing_poses": e["missing_poses"], "wall_seconds": round(wall, 2),
+            "rows_per_s": round(e["rows"] / wall, 2)}  # fmt: skip
+
+
+def _print(out: dict) -> None:
     r = out["reenact"]
     print(f"machine: {out['cpu_count']} CPUs, {out['workers']} worker processes")
     print(
@@ -84,4 +93,3 @@ def run(args: argparse.Namespace) -> int:
         e = out["eval_exec"]
         print(f"eval-exec {e['rows']} rows ({e['missing_poses']} without a pose): "
               f"{e['wall_seconds']:.1f} s wall, {e['rows_per_s']:.1f} rows/s")  # fmt: skip
-    return 0

@@ -203,11 +203,8 @@ def evaluate_episodes(
     progress: bool = True,
 ) -> dict:
     """Evaluate every episode in parallel; write ``results.jsonl`` and ``summary.json``."""
-    from concurrent.futures import ProcessPoolExecutor
-    from multiprocessing import get_context
-
     from asktoact.grounding.data import write_json, write_jsonl
-    from tqdm import tqdm
+    from asktoact.sim.parallel import run_tasks
 
     cfg = config if config is not None else ExecEvalConfig()
     t0 = time.perf_counter()
@@ -219,18 +216,9 @@ def evaluate_episodes(
     missing = [e["id"] for e in episodes if e["id"] not in index]
     items.sort(key=lambda it: (it[2], it[0]["id"]))  # one world per chunk, mostly
     chunks = [(items[i : i + cfg.chunk], cfg) for i in range(0, len(items), cfg.chunk)]
-    results: list[dict] = []
-    bar = tqdm(total=len(items), desc="executing", unit="row", disable=not progress)
-    if workers <= 1:
-        for c in chunks:
-            results.extend(_chunk_task(c))
-            bar.update(len(c[0]))
-    else:
-        with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-            for c, rows in zip(chunks, pool.map(_chunk_task, chunks), strict=True):
-                results.extend(rows)
-                bar.update(len(c[0]))
-    bar.close()
+    done = run_tasks(_chunk_task, chunks, workers=workers, desc="executing", unit="row",
+                     weight=lambda c: len(c[0]), progress=progress)  # fmt: skip
+    results = [r for rows in done for r in rows]
     order = {e["id"]: i for i, e in enumerate(episodes)}
     results.sort(key=lambda r: order[r["id"]])
     out = Path(out_dir)

@@ -339,6 +339,12 @@ def build_place_graph(spec: WorldSpec, config: PlaceConfig | None = None) -> Pla
             g.nodes[key] = Node(key, d.name, "doorway", room_name, x, y)
             keys.append(key)
         door_pairs.append((keys, math.dist(*[(g.nodes[k].x, g.nodes[k].y) for k in keys])))
+    _connect(g, door_pairs)
+    return g
+
+
+def _connect(g: PlaceGraph, door_pairs: list) -> None:
+    """Edges: clear segments between nodes of one room, and each doorway's two sides."""
     g.edges = {k: {} for k in g.nodes}
     by_room: dict[str, list[Node]] = {}
     for n in g.nodes.values():
@@ -352,7 +358,6 @@ def build_place_graph(spec: WorldSpec, config: PlaceConfig | None = None) -> Pla
                     g.edges[a.key][b.key] = g.edges[b.key][a.key] = w
     for (ka, kb), w in door_pairs:
         g.edges[ka][kb] = g.edges[kb][ka] = w
-    return g
 
 
 def _lattice(g: PlaceGraph, room: Room) -> list[Point]:

@@ -205,34 +205,19 @@ def reenact_all(
 
     Returns the summary (see :func:`summarize`) with the wall time and worker count added.
     """
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-    from multiprocessing import get_context
-
     from asktoact.grounding.data import write_json, write_jsonl
     from asktoact.sim.frameindex import INDEX_FILE, SUMMARY_FILE
-    from tqdm import tqdm
+    from asktoact.sim.parallel import run_tasks
 
     cfg = config if config is not None else ReenactConfig()
     names = trials if trials is not None else list_trials(scout_root)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    done: dict[str, list[dict]] = {}
-    bar = tqdm(total=len(names), desc="re-enacting", unit="trial", disable=not progress)
     tasks = [(str(scout_root), t, cfg, str(out)) for t in names]
-    if workers <= 1:
-        for task in tasks:
-            trial, recs = _reenact_task(task)
-            done[trial] = recs
-            bar.update()
-    else:
-        with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-            for fut in as_completed([pool.submit(_reenact_task, t) for t in tasks]):
-                trial, recs = fut.result()
-                done[trial] = recs
-                bar.update()
-    bar.close()
-    records = [r for t in names for r in done[t]]
+    done = run_tasks(_reenact_task, tasks, workers=workers, desc="re-enacting", unit="trial",
+                     progress=progress)  # fmt: skip
+    records = [r for _, recs in done for r in recs]
     write_jsonl(out / INDEX_FILE, records)
     summary = summarize(records)
     summary.update(
