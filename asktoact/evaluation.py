@@ -226,6 +226,7 @@ def _model_info(model_dir: str) -> dict:
     if kind == "transformer":
         name += ":" + (Path(str(config.get("text_model") or "")).name or "all-MiniLM-L6-v2")
         name += f" {config['epochs']}ep" if config.get("epochs") else ""
+        name += " frozen encoder" if config.get("freeze_encoder") else ""
     if settings.get("clar_aug"):
         name += f"+clar-aug {settings['clar_aug']}"
     return {"model_name": name, "model_kind": kind, "clar_aug": settings.get("clar_aug"),
