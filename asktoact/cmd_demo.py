@@ -108,7 +108,7 @@ def _setup(args, answers, record_path: str | None, log=print):
         raise AskToActError(str(exc)) from None
     start = args.start or env.world.default_start
     env.reset(seed=args.seed, options={"start": start})
-    recorder = _recorder(args, record_path, focus=(env.pose["x"] + 1.5, env.pose["y"] + 1.5))
+    recorder = _recorder(args, record_path, focus=(env.pose["x"] + 2.5, env.pose["y"] + 4.5))
     runner = EpisodeRunner(model, agent, env, answers, recorder, RunnerConfig(seed=args.seed))
     return runner, start
 

@@ -108,7 +108,7 @@ def blueprint(focus: tuple[float, float] | None = None) -> rrb.Blueprint:
     if focus is not None:
         x, y = (float(v) for v in focus)
         eye = rrb.EyeControls3D(
-            position=(x, y - 2.5, 12.0), look_target=(x, y, 0.0), eye_up=(0, 0, 1)
+            position=(x, y - 3.5, 16.0), look_target=(x, y, 0.0), eye_up=(0, 0, 1)
         )
     return rrb.Blueprint(
         rrb.Horizontal(

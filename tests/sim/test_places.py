@@ -40,7 +40,7 @@ def test_every_room_with_space_is_reachable_and_paths_stay_clear(world):
     g = build_place_graph(load_world_spec(world))
     s = g.spec.start(g.spec.default_start)
     rooms = [n for n in g.nodes.values() if n.kind == "room"]
-    assert len(rooms) >= len(g.spec.rooms) - 1  # the stairwell is filled by its stairs
+    assert len(rooms) == len(g.spec.rooms)  # the stairwell too: its stairs fill half of it
     for node in rooms:
         path = g.plan((s.x, s.y), [(node.x, node.y)])
         assert path is not None, node.key
@@ -164,5 +164,6 @@ def test_described_objects_and_closer_to():
     t = resolve(g, "to", "three feet closer to the yellow cone", west_end)
     assert t.straight == pytest.approx(3 * 0.3048) and abs(t.yaw_deg) < 5.0
     house = build_place_graph(load_world_spec("main"))
-    assert resolve(house, "to", "bucket with rope", west_end).face == (4.0, 1.0)
-    assert isinstance(resolve(house, "to", "yellow cone on right", west_end), Unresolved)
+    assert resolve(house, "to", "bucket with rope", west_end).face == (13.0, 9.0)
+    assert "yellow cone" in resolve(house, "to", "yellow cone on right", west_end).what
+    assert isinstance(resolve(house, "to", "green arrow on right", west_end), Unresolved)

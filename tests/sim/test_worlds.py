@@ -19,9 +19,12 @@ MAIN_PLACES = (
     "shoe start - hall doorway", "tv - hall doorway", "conf room - hall doorway",
     "kitchen - hall doorway", "foyer - hall doorway", "cleaning room - hall doorway",
     "stairwell - hall doorway", "orange bucket with rope", "shovels", "ladder",
-    "conference table", "luggage", "shoes on crate", "crate",
+    "conference table", "luggage", "shoes on crate", "crate", "shoe start - tv doorway",
+    "foyer - kitchen doorway", "dark room - conference room doorway",
+    "cleaning room - office doorway", "yellow cone", "shopping bag", "cement block", "crocs",
+    "sleeping bag", "stairwell",
 )  # fmt: skip
-TRAIN_PLACES = ("alley door 1", "alley door 2", "alley door 3", "alley cone", "plant")
+TRAIN_PLACES = ("alley door 1", "alley door 2", "alley door 3", "alley cone", "plant", "ladder")
 
 
 def test_registry_points_at_spec_files():
