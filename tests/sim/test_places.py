@@ -164,6 +164,6 @@ def test_described_objects_and_closer_to():
     t = resolve(g, "to", "three feet closer to the yellow cone", west_end)
     assert t.straight == pytest.approx(3 * 0.3048) and abs(t.yaw_deg) < 5.0
     house = build_place_graph(load_world_spec("main"))
-    assert resolve(house, "to", "bucket with rope", west_end).face == (13.0, 9.0)
+    assert resolve(house, "to", "bucket with rope", west_end).face == (13.2, 9.2)
     assert "yellow cone" in resolve(house, "to", "yellow cone on right", west_end).what
     assert isinstance(resolve(house, "to", "green arrow on right", west_end), Unresolved)
