@@ -15,6 +15,7 @@ import shutil
 import sys
 import tempfile
 from collections.abc import Callable, Iterator
+from dataclasses import replace
 from pathlib import Path
 
 from asktoact.errors import AskToActError
@@ -115,12 +116,17 @@ def make_agent(policy_path: str | None, tau: float | None, mechanism: str | None
         agent = load_agent(policy_path)
     else:
         agent = AskToAct(policy=ThresholdPolicy(DEMO_TAU), mechanism="prune", k=5)
-    if tau is not None:
-        if not 0.0 <= tau <= 1.0:
-            raise AskToActError(f"--tau must lie in [0, 1], got {tau}")
-        agent.policy.tau = float(tau)
-    if mechanism is not None:
-        agent.mechanism = mechanism
+    # Overrides build new objects with dataclasses.replace, so their
+    # __post_init__ validation runs again instead of being bypassed by attribute assignment.
+    try:
+        if tau is not None:
+            if not isinstance(agent.policy, ThresholdPolicy):
+                raise AskToActError("--tau applies to a threshold policy, not a learned one")
+            agent = replace(agent, policy=replace(agent.policy, tau=float(tau)))
+        if mechanism is not None:
+            agent = replace(agent, mechanism=mechanism)
+    except ValueError as exc:
+        raise AskToActError(str(exc)) from None
     return agent
 
 
