@@ -21,9 +21,8 @@ from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
-from asktoact.grounding.labels import parse_label
-
 from asktoact.errors import CorpusError
+from asktoact.grounding.labels import parse_label
 
 DIALOGUE_DIR = Path("data/dialogue-structure/tab-delimited")
 ISCOUT_DIR = Path("data/iSCOUT/tab-delimited")

@@ -23,13 +23,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from asktoact.errors import ArtifactError
 from asktoact.grounding.data import write_json
 from asktoact.policy import signals
 from asktoact.policy.ask import ThresholdPolicy, policy_from_dict
 from asktoact.policy.mechanisms import MECHANISMS, prune, rerun_text
 from asktoact.policy.questions import Question, QuestionTyper
-
-from asktoact.errors import ArtifactError
 
 POLICY_FILE = "policy.json"
 POLICY_SCHEMA = 1

@@ -17,9 +17,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from asktoact.policy.signals import FEATURES
 
 from asktoact.errors import ArtifactError
+from asktoact.policy.signals import FEATURES
 
 TAU_GRID = tuple(round(0.05 * i, 2) for i in range(19))
 """0.00, 0.05, ..., 0.90: the paper's sweep."""

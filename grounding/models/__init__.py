@@ -13,9 +13,8 @@ import dataclasses
 import importlib
 from pathlib import Path
 
-from asktoact.grounding.models.base import TextClassifier, augment_rows, evaluate, read_manifest
-
 from asktoact.errors import ArtifactError
+from asktoact.grounding.models.base import TextClassifier, augment_rows, evaluate, read_manifest
 
 # One explicit registry: kind -> (module, classifier class, config class).
 MODELS: dict[str, tuple[str, str, str]] = {

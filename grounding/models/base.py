@@ -14,10 +14,10 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from asktoact.grounding.data import write_json
-from asktoact.grounding.labels import append_clarification, extract_attributes
 
 from asktoact.errors import ArtifactError
+from asktoact.grounding.data import write_json
+from asktoact.grounding.labels import append_clarification, extract_attributes
 
 MANIFEST = "model.json"
 FORMAT_VERSION = 1

@@ -11,6 +11,7 @@ import math
 import time
 
 import torch
+
 from asktoact.grounding.models import transformer_train as tt
 from asktoact.grounding.models.base import label_indices, label_vocabulary
 from asktoact.grounding.models.transformer import TransformerClassifier, TransformerConfig

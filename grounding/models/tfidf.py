@@ -16,6 +16,11 @@ from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
+from safetensors.numpy import load_file, save_file
+from sklearn.feature_extraction.text import TfidfVectorizer
+from sklearn.linear_model import LogisticRegression
+
+from asktoact.errors import ArtifactError
 from asktoact.grounding.models.base import (
     TextClassifier,
     label_indices,
@@ -23,11 +28,6 @@ from asktoact.grounding.models.base import (
     softmax,
     write_manifest,
 )
-from safetensors.numpy import load_file, save_file
-from sklearn.feature_extraction.text import TfidfVectorizer
-from sklearn.linear_model import LogisticRegression
-
-from asktoact.errors import ArtifactError
 
 WEIGHTS = "weights.safetensors"
 VOCAB = "vocab.json"

@@ -22,6 +22,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
+
+from asktoact.errors import ArtifactError
 from asktoact.grounding.models.base import (
     TextClassifier,
     label_indices,
@@ -29,8 +31,6 @@ from asktoact.grounding.models.base import (
     softmax,
     write_manifest,
 )
-
-from asktoact.errors import ArtifactError
 
 HF_DIR = "hf"
 
@@ -149,6 +149,7 @@ class TransformerClassifier(TextClassifier):
     def fit(self, train_rows: Sequence[dict], val_rows: Sequence[dict] | None = None):
         """Fine-tune on the training rows; per-epoch validation accuracy picks the best epoch."""
         import torch
+
         from asktoact.grounding.models import transformer_train as tt
 
         cfg = self.config
@@ -170,8 +171,9 @@ class TransformerClassifier(TextClassifier):
     def _loop(self, n_rows, lengths, step_fn, params, evaluate) -> None:
         """Epochs of shuffled (optionally bucketed) batches, evaluation, best-epoch keeping."""
         import torch
-        from asktoact.grounding.models import transformer_train as tt
         from tqdm import tqdm
+
+        from asktoact.grounding.models import transformer_train as tt
 
         cfg = self.config
         gen = torch.Generator().manual_seed(cfg.seed)
@@ -207,6 +209,7 @@ class TransformerClassifier(TextClassifier):
 
     def _fit_full(self, ids, y, val_ids, val_gold) -> None:
         import torch
+
         from asktoact.grounding.models import transformer_train as tt
 
         cfg = self.config
@@ -229,6 +232,7 @@ class TransformerClassifier(TextClassifier):
 
     def _fit_frozen(self, ids, y, val_ids, val_gold) -> None:
         import torch
+
         from asktoact.grounding.models import transformer_train as tt
 
         cfg = self.config

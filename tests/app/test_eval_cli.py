@@ -3,10 +3,10 @@
 import json
 
 import pytest
-from asktoact.grounding.data import write_splits
-from asktoact.grounding.models import make_model
 
 from asktoact.cli import main
+from asktoact.grounding.data import write_splits
+from asktoact.grounding.models import make_model
 
 TEMPLATES = [
     ("turn left", "turn left 90 degrees"),

@@ -17,13 +17,11 @@ from PIL import Image
 os.environ.setdefault("RERUN_ANALYTICS", "false")
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from asktoact.grounding.models import make_model  # noqa: E402
-from asktoact.policy import AskToAct, ThresholdPolicy  # noqa: E402
-from asktoact.sim import SimConfig, make_env  # noqa: E402
-
 from asktoact import recording as R  # noqa: E402
 from asktoact.cli import main  # noqa: E402
 from asktoact.demo import DEMO_EPISODES, cached_model, terminal_commands  # noqa: E402
+from asktoact.grounding.models import make_model  # noqa: E402
+from asktoact.policy import AskToAct, ThresholdPolicy  # noqa: E402
 from asktoact.runner import (  # noqa: E402
     EpisodeRunner,
     EpisodeSpec,
@@ -32,6 +30,7 @@ from asktoact.runner import (  # noqa: E402
     ScriptedAnswers,
     parse_person_answer,
 )
+from asktoact.sim import SimConfig, make_env  # noqa: E402
 
 TINY = [
     ("turn left", "turn left 90 degrees"), ("turn to your left", "turn left 90 degrees"),

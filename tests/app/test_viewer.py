@@ -32,9 +32,8 @@ TINY = [("turn left", "turn left 90 degrees"), ("turn right", "turn right 90 deg
 @pytest.fixture(scope="module")
 def rrd(tmp_path_factory) -> Path:
     """The recording of a short demo run (six episodes) with a tiny real model."""
-    from asktoact.grounding.models import make_model
-
     from asktoact.cli import main
+    from asktoact.grounding.models import make_model
 
     tmp = tmp_path_factory.mktemp("viewer")
     rows = [{"id": str(i), "instruction": t, "label": lab, "file_name": "x.jpg"}
@@ -146,7 +145,6 @@ def test_demo_serve_binds_localhost_and_stops_cleanly(tmp_path):
     import urllib.request
 
     from asktoact.grounding.models import make_model
-
     from asktoact.viewer import free_port
 
     rows = [{"id": str(i), "instruction": t, "label": lab, "file_name": "x.jpg"}

@@ -5,10 +5,9 @@ from __future__ import annotations
 import json
 import time
 
+from asktoact.cli import main
 from asktoact.grounding.data import load_splits
 from asktoact.grounding.fetch import fetch_scout
-
-from asktoact.cli import main
 
 
 def test_data_build_without_corpus_writes_the_embedded_dataset(tmp_path, monkeypatch, capsys):

@@ -6,10 +6,10 @@ import os
 from pathlib import Path
 
 import pytest
-from asktoact.grounding.data import ROW_FIELDS
-from asktoact.grounding.scout import build_dataset, split_rows
 
 from asktoact.errors import CorpusError
+from asktoact.grounding.data import ROW_FIELDS
+from asktoact.grounding.scout import build_dataset, split_rows
 
 HEADER = "id\ttime\tstream\ttext\ttu\trel\tant\tcontext\n"
 # Hand-written trial in the corpus' tab-delimited layout (rel = antecedent, ant = relation).

@@ -7,6 +7,7 @@ import time
 from collections import Counter
 
 import pytest
+
 from asktoact.grounding import embedded as E
 from asktoact.grounding import embedded_vocab as V
 from asktoact.grounding.data import ROW_FIELDS, load_splits

@@ -5,6 +5,10 @@ from __future__ import annotations
 import json
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from asktoact.cli import main
 from asktoact.grounding.labels import (
     SLOTS,
     append_clarification,
@@ -13,10 +17,6 @@ from asktoact.grounding.labels import (
     parse_answer,
     parse_label,
 )
-from hypothesis import given, settings
-from hypothesis import strategies as st
-
-from asktoact.cli import main
 
 VARIANTS = [
     (["image", "photo", "send image", "Send image.", "take a picture"], "send image"),

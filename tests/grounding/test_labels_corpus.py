@@ -6,6 +6,7 @@ import os
 from pathlib import Path
 
 import pytest
+
 from asktoact.grounding.labels import canonicalize, parse_label
 from asktoact.grounding.scout import read_corpus
 

@@ -6,9 +6,9 @@ import json
 import random
 
 import pytest
-from asktoact.grounding.data import write_splits
 
 from asktoact.cli import main
+from asktoact.grounding.data import write_splits
 
 
 def _rows(n: int, seed: int) -> list[dict]:

@@ -8,13 +8,13 @@ import random
 
 import numpy as np
 import pytest
+
+from asktoact.cli import main
+from asktoact.errors import ArtifactError
 from asktoact.grounding.data import write_splits
 from asktoact.grounding.labels import CLARIFICATION_PREFIX, extract_attributes
 from asktoact.grounding.models import MODELS, augment_rows, load_model, make_model
 from asktoact.grounding.models.tfidf import TfidfConfig
-
-from asktoact.cli import main
-from asktoact.errors import ArtifactError
 
 TEMPLATES = [
     ("turn left", "turn left 90 degrees"),

@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+
+from asktoact.errors import ArtifactError
 from asktoact.policy import (
     NO_VALUE,
     AskToAct,
@@ -11,8 +13,6 @@ from asktoact.policy import (
     oracle_answer,
     save_policy,
 )
-
-from asktoact.errors import ArtifactError
 
 CLASSES = ["turn left 90 degrees", "turn right 90 degrees", "move forward 3 feet"]
 PROBS = np.array([0.5, 0.3, 0.2])  # margin 0.2

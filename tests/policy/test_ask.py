@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from asktoact.policy.ask import (
     TAU_GRID,
     LearnedPolicy,

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from asktoact.policy.metrics import (
     ambiguity_at_k,
     answerable_wasted,

@@ -1,6 +1,7 @@
 """Question typing: the rules over label attributes, the mined map and its fallback."""
 
 import pytest
+
 from asktoact.policy.questions import QuestionTyper, build_question, rule_type
 
 A, B = "turn left 90 degrees", "turn right 45 degrees"
