@@ -68,7 +68,13 @@ EPISODE_RECORD = "episode/record"
 
 ROBOT_HALF_SIZE = (0.254, 0.215, 0.09)  # the Jackal's footprint (sim/constants.FOOTPRINT_HALF)
 ROBOT_Z = 0.09
-STATUS_LEVEL = {"ok": "INFO", "blocked": "WARN", "timeout": "WARN", "unresolved": "WARN", "unsupported": "ERROR"}
+STATUS_LEVEL = {
+    "ok": "INFO",
+    "blocked": "WARN",
+    "timeout": "WARN",
+    "unresolved": "WARN",
+    "unsupported": "ERROR",
+}
 KIND_COLOR = {"wall": (170, 170, 180, 255), "doorway": (90, 200, 120, 120),
               "object": (220, 140, 60, 255), "floor": (235, 230, 215, 60)}  # fmt: skip
 """Fallback colours when a box carries none."""

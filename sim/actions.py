@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
+
 from asktoact.grounding.labels import COMPASS_YAW_DEG, Action
 from asktoact.sim import constants as C
 from asktoact.sim.controller import Motion

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+
 from asktoact.sim import constants as C
 from asktoact.sim.config import SimConfig
 

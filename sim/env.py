@@ -16,6 +16,8 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+
+from asktoact.errors import AskToActError
 from asktoact.grounding.labels import Action, ParsedLabel, parse_label
 from asktoact.sim import constants as C
 from asktoact.sim.actions import EXECUTORS, Outcome
@@ -26,8 +28,6 @@ from asktoact.sim.render import FrameRenderer
 from asktoact.sim.results import ActionResult, ExecResult, overall_status
 from asktoact.sim.world import WorldSpec
 from asktoact.sim.worldspec import load_world
-
-from asktoact.errors import AskToActError
 
 # One explicit registry: world name -> spec file in scenes/.
 WORLDS: dict[str, Path] = {

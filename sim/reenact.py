@@ -20,13 +20,12 @@ from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
+from asktoact.errors import CorpusError
 from asktoact.grounding.labels import parse_label
 from asktoact.sim import constants as C
 from asktoact.sim.config import SimConfig
 from asktoact.sim.env import Env, make_env
 from asktoact.sim.frameindex import frame_relpath
-
-from asktoact.errors import CorpusError
 
 NO_IMAGE = "__no_image__"
 BACK_OFF_M = 0.1  # metres driven away from a wall after a blocked move

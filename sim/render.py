@@ -12,10 +12,10 @@ import os
 
 import mujoco
 import numpy as np
-from asktoact.sim import constants as C
-from asktoact.sim import gl
 
 from asktoact.errors import AskToActError
+from asktoact.sim import constants as C
+from asktoact.sim import gl
 
 
 class RenderUnavailable(AskToActError):

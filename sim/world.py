@@ -16,9 +16,8 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from asktoact.grounding.labels import normalize_place
-
 from asktoact.errors import AskToActError
+from asktoact.grounding.labels import normalize_place
 
 EPS = 1e-6
 SHAPES = ("box", "cylinder", "sphere", "capsule")

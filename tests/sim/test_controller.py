@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
+
 from asktoact.grounding.labels import Action
 from asktoact.sim import SimConfig, make_env
 from asktoact.sim import constants as C

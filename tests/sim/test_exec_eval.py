@@ -6,6 +6,9 @@ import json
 from pathlib import Path
 
 import pytest
+
+from asktoact.cli import main
+from asktoact.errors import ArtifactError
 from asktoact.grounding.data import write_jsonl
 from asktoact.sim import SimConfig, make_env
 from asktoact.sim.exec_eval import (
@@ -15,9 +18,6 @@ from asktoact.sim.exec_eval import (
     placeable_pose,
     run_from,
 )
-
-from asktoact.cli import main
-from asktoact.errors import ArtifactError
 
 EAST = {"x": 5.0, "y": 1.5, "yaw_deg": 0.0}  # middle of the training alley, facing east
 CASES = {  # id -> (gold, final, expected verdict)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
+
 from asktoact.grounding.labels import Action, parse_label
 from asktoact.sim import WORLDS, SimConfig, load_world_spec, make_env
 from asktoact.sim import constants as C

@@ -9,11 +9,11 @@ from pathlib import Path
 
 import cv2
 import pytest
-from asktoact.sim.frameindex import command_frame, frame_relpath, read_index
-from asktoact.sim.reenact import ReenactConfig, reenact_all, reenact_trial, summarize, world_of
 
 from asktoact.cli import main
 from asktoact.errors import ArtifactError, CorpusError
+from asktoact.sim.frameindex import command_frame, frame_relpath, read_index
+from asktoact.sim.reenact import ReenactConfig, reenact_all, reenact_trial, summarize, world_of
 
 ROOT = os.environ.get("SCOUT_ROOT", "")
 TRIAL = "p9.01_train"
@@ -102,7 +102,10 @@ def test_cli_reenact_and_frames(corpus, tmp_path, capsys):
         reenact_trial(tmp_path, TRIAL)
 
 
-@pytest.mark.skipif(not Path(ROOT).is_dir(), reason="SCOUT corpus not found: set SCOUT_ROOT")
+@pytest.mark.skipif(
+    not ROOT or not (Path(ROOT) / "data/dialogue-structure").is_dir(),
+    reason="SCOUT corpus not found: set SCOUT_ROOT to the ARL-SCOUT folder",
+)
 def test_real_trial_rows_match_the_dataset_builder():
     from asktoact.grounding.scout import (
         DIALOGUE_DIR,

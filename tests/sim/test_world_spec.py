@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 
 import pytest
+
 from asktoact.sim.world import WorldSpecError
 from asktoact.sim.worldspec import load_world, parse_world
 

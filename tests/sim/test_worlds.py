@@ -7,6 +7,7 @@ import math
 import mujoco
 import numpy as np
 import pytest
+
 from asktoact.grounding.labels import normalize_place
 from asktoact.sim import WORLDS, SimConfig, load_world_spec, make_env
 from asktoact.sim import constants as C
