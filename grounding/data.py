@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from pathlib import Path
 
 from asktoact.errors import ArtifactError
@@ -82,25 +82,31 @@ def write_json(path: str | Path, obj: object) -> None:
         raise
 
 
-def read_jsonl(path: str | Path) -> list[dict]:
-    """Read a split file; a malformed line raises ArtifactError naming file and line."""
+def iter_jsonl(path: str | Path, check: Callable[[object], str | None]) -> Iterator[dict]:
+    """The objects of a JSON-lines file, blank lines skipped. A line that is not JSON, or that
+    ``check`` rejects (it returns the reason, else None), raises ArtifactError naming file and
+    line. Every JSON-lines file the project reads goes through here."""
     path = Path(path)
-    if not path.is_file():
-        raise ArtifactError(f"split file not found: {path}")
-    rows = []
     with path.open(encoding="utf-8") as fh:
         for lineno, line in enumerate(fh, 1):
             if not line.strip():
                 continue
             try:
-                row = json.loads(line)
+                obj = json.loads(line)
             except json.JSONDecodeError as exc:
                 raise ArtifactError(f"{path}:{lineno}: not valid JSON ({exc.msg})") from None
-            reason = validate_row(row)
+            reason = check(obj)
             if reason:
                 raise ArtifactError(f"{path}:{lineno}: {reason}")
-            rows.append(row)
-    return rows
+            yield obj
+
+
+def read_jsonl(path: str | Path) -> list[dict]:
+    """Read a split file; a malformed line raises ArtifactError naming file and line."""
+    path = Path(path)
+    if not path.is_file():
+        raise ArtifactError(f"split file not found: {path}")
+    return list(iter_jsonl(path, validate_row))
 
 
 def write_splits(out_dir: str | Path, splits: dict[str, Sequence[dict]], stats: dict) -> None:

@@ -12,7 +12,7 @@ apart from gross errors, and label accuracy sits beside execution success, per a
 
 from __future__ import annotations
 
-import json
+import itertools
 import math
 import time
 from collections import defaultdict
@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from asktoact.errors import ArtifactError, AskToActError
+from asktoact.grounding.data import iter_jsonl
 
 POLICIES = {"always_act": "top1", "ask_to_act": "final"}  # summary name -> result key
 KINDS = ("turn", "face", "move", "goto", "photo", "compound", "other")
@@ -52,22 +53,17 @@ def read_episodes(path: str | Path, limit: int | None = None) -> list[dict]:
     path = Path(path)
     if not path.is_file():
         raise ArtifactError(f"episodes file not found: {path}")
-    out = []
-    with path.open(encoding="utf-8") as fh:
-        for lineno, line in enumerate(fh, 1):
-            if not line.strip():
-                continue
-            try:
-                ep = json.loads(line)
-                ep["id"], ep["gold"], ep["final"]  # noqa: B018 - required fields
-            except (json.JSONDecodeError, KeyError, TypeError):
-                raise ArtifactError(
-                    f"{path}:{lineno}: not an episode (needs id, gold, final, top5)"
-                ) from None
-            out.append(ep)
-            if limit is not None and len(out) >= limit:
-                break
-    return out
+    if limit is not None and limit < 1:
+        raise AskToActError(f"the episode limit must be at least 1, got {limit}")
+    episodes = iter_jsonl(path, _episode_problem)
+    return list(itertools.islice(episodes, limit))
+
+
+def _episode_problem(ep: object) -> str | None:
+    """Why a parsed line is not an episode, or None."""
+    if not isinstance(ep, dict) or not all(k in ep for k in ("id", "gold", "final")):
+        return "not an episode (needs id, gold, final, top5)"
+    return None
 
 
 def kind_of(label: str) -> str:

@@ -13,11 +13,11 @@ else the rendered frame. This module imports neither MuJoCo nor the sim core.
 
 from __future__ import annotations
 
-import json
 import re
 from pathlib import Path
 
 from asktoact.errors import ArtifactError
+from asktoact.grounding.data import iter_jsonl
 
 INDEX_FILE = "index.jsonl"
 SUMMARY_FILE = "summary.json"
@@ -54,17 +54,15 @@ def read_index(frames_dir: str | Path) -> dict[str, dict]:
             f"no {INDEX_FILE} in {frames_dir}; write one with "
             "`ask-to-act data frames --scout-root PATH --out DIR`"
         )
-    out = {}
-    with path.open(encoding="utf-8") as fh:
-        for lineno, line in enumerate(fh, 1):
-            if not line.strip():
-                continue
-            try:
-                rec = json.loads(line)
-                out[rec["id"]] = rec
-            except (json.JSONDecodeError, KeyError, TypeError):
-                raise ArtifactError(f"{path}:{lineno}: not a frames index record") from None
-    return out
+    records = iter_jsonl(path, _index_problem)
+    return {rec["id"]: rec for rec in records}
+
+
+def _index_problem(rec: object) -> str | None:
+    """Why a parsed line is not a frames index record, or None."""
+    if not isinstance(rec, dict) or "id" not in rec:
+        return "not a frames index record"
+    return None
 
 
 def command_frame(
