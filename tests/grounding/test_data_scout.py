@@ -11,7 +11,6 @@ from asktoact.errors import CorpusError
 from asktoact.grounding.data import ROW_FIELDS
 from asktoact.grounding.scout import build_dataset, split_rows
 
-HEADER = "id\ttime\tstream\ttext\ttu\trel\tant\tcontext\n"
 # Hand-written trial in the corpus' tab-delimited layout (rel = antecedent, ant = relation).
 DIALOGUE = [
     ("1", "2.0", "DM->RN", "calibrate", "1", "0", "translation-r-direct"),
@@ -35,22 +34,10 @@ ISCOUT = [
 ]  # fmt: skip
 
 
-def _write(path: Path, header: str, rows) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    lines = [header] + [
-        "\t".join(f'"{c}"' if i == 3 else c for i, c in enumerate(r)) + "\n" for r in rows
-    ]
-    path.write_text("".join(lines), encoding="utf-8")
-
-
 @pytest.fixture
-def tiny_corpus(tmp_path: Path) -> Path:
+def tiny_corpus(tmp_path: Path, write_trial) -> Path:
     for n in range(1, 5):  # four commanders with the same small trial
-        trial = f"p9.0{n}_main1"
-        _write(tmp_path / f"data/dialogue-structure/tab-delimited/{trial}_dialogue-structure.txt",
-               HEADER, [r + ("None",) if len(r) == 7 else r for r in DIALOGUE])  # fmt: skip
-        _write(tmp_path / f"data/iSCOUT/tab-delimited/{trial}_iscout.txt",
-               "id\ttime\tstream\ttext\tcontext\tnotes\n", ISCOUT)  # fmt: skip
+        write_trial(tmp_path, f"p9.0{n}_main1", DIALOGUE, ISCOUT)
     return tmp_path
 
 

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from asktoact.grounding.labels import Action, parse_label
-from asktoact.sim import WORLDS, SimConfig, load_world_spec, make_env
+from asktoact.sim import WORLDS, load_world_spec
 from asktoact.sim import constants as C
 from asktoact.sim.landmarks import Unresolved, lookup, resolve
 from asktoact.sim.navigation import place_graph, reparse
@@ -17,19 +17,9 @@ from asktoact.sim.world import heading_to, yaw_wrap_deg
 
 
 @pytest.fixture(scope="module")
-def env():
-    """The main house, motion only."""
-    e = make_env("main", SimConfig(render=False))
-    yield e
-    e.close()
-
-
-@pytest.fixture(scope="module")
-def alley():
-    """The training alley, motion only."""
-    e = make_env("train", SimConfig(render=False))
-    yield e
-    e.close()
+def env(house):
+    """The main house, motion only (tests/sim/conftest.py's ``house``)."""
+    return house
 
 
 def _bearing_error(pose: dict, point) -> float:

@@ -17,7 +17,6 @@ from asktoact.sim.reenact import ReenactConfig, reenact_all, reenact_trial, summ
 
 ROOT = os.environ.get("SCOUT_ROOT", "")
 TRIAL = "p9.01_train"
-HEADER = "id\ttime\tstream\ttext\ttu\trel\tant\tcontext\n"
 DIALOGUE = [  # rel = antecedent, ant = relation (the corpus swaps the header names)
     ("1", "2.0", "CMD", "move forward two feet", "1", "None", "None"),
     ("2", "3.0", "DM->RN", "move forward 2 feet", "1", "1", "translation-r-direct"),
@@ -33,19 +32,10 @@ ISCOUT = [("1", "2.0", "CMD", "move"), ("2", "3.0", "DM->RN", "move"),
           ("5", "8.0", "CMD", "turn"), ("7", "11.0", "CMD", "go")]  # fmt: skip
 
 
-def _write(path: Path, header: str, rows) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    body = ["\t".join(f'"{c}"' if i == 3 else c for i, c in enumerate(r)) + "\n" for r in rows]
-    path.write_text(header + "".join(body), encoding="utf-8")
-
-
 @pytest.fixture
-def corpus(tmp_path: Path) -> Path:
+def corpus(tmp_path: Path, write_trial) -> Path:
     root = tmp_path / "scout"
-    _write(root / f"data/dialogue-structure/tab-delimited/{TRIAL}_dialogue-structure.txt",
-           HEADER, [r + ("None",) for r in DIALOGUE])  # fmt: skip
-    _write(root / f"data/iSCOUT/tab-delimited/{TRIAL}_iscout.txt",
-           "id\ttime\tstream\ttext\tcontext\tnotes\n", ISCOUT)  # fmt: skip
+    write_trial(root, TRIAL, DIALOGUE, ISCOUT)
     return root
 
 
