@@ -1,14 +1,14 @@
 """``ask-to-act data build | fetch-scout``: SCOUT++-style splits from the corpus or the
 embedded generator, and the public corpus itself (``data frames`` is added by
-:mod:`asktoact.cmd_frames` when present)."""
+:mod:`asktoact.cmd_frames`)."""
 
 from __future__ import annotations
 
 import argparse
-import importlib
 import os
 import sys
 
+from asktoact.cmd_frames import register_data as register_frames
 from asktoact.grounding.data import write_splits
 
 SCOUT_ROOT_ENV = "SCOUT_ROOT"
@@ -46,20 +46,7 @@ def register(subparsers) -> None:
     fetch.add_argument("--images", action="store_true", help="also pull the Git LFS images")
     fetch.set_defaults(func=run_fetch)
 
-    _register_optional(sub, "asktoact.cmd_frames")
-
-
-def _register_optional(sub, name: str) -> None:
-    """Let another module add a ``data`` subcommand through its ``register_data(sub)``."""
-    try:
-        module = importlib.import_module(name)
-    except ModuleNotFoundError as exc:
-        if exc.name != name:
-            raise
-        return
-    hook = getattr(module, "register_data", None)
-    if hook is not None:
-        hook(sub)
+    register_frames(sub)  # `data frames`, owned by the re-enactment code
 
 
 def run_build(args: argparse.Namespace) -> int:
