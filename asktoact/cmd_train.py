@@ -134,8 +134,10 @@ def _predict(args: argparse.Namespace) -> int:
 
     if args.k < 1:
         raise AskToActError("--k must be at least 1")
-    clf = load_model(args.model)
     text = " ".join(args.text)
+    if not text.strip():
+        raise AskToActError("empty command: give the words to classify")
+    clf = load_model(args.model)
     top = clf.top_k(text, k=max(args.k, 2))
     margin = top[0][1] - top[1][1] if len(top) > 1 else top[0][1]
     top = top[: args.k]
