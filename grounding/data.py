@@ -8,13 +8,10 @@ A dataset is a folder with ``train.jsonl``, ``validation.jsonl``, ``test.jsonl``
 
 from __future__ import annotations
 
-import json
-import os
-import tempfile
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
-from asktoact.errors import ArtifactError
+from asktoact.base import ArtifactError, iter_jsonl, write_json, write_jsonl
 
 SPLITS = ("train", "validation", "test")
 EMBEDDED = "embedded"
@@ -47,58 +44,6 @@ def validate_row(row: object) -> str | None:
         if not isinstance(value, str) or not value.strip():
             return f"missing or empty field {key!r}"
     return None
-
-
-def write_jsonl(path: str | Path, rows: Iterable[dict]) -> int:
-    """Write rows atomically (temp file, then rename), so a crash never leaves a half file."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    n = 0
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            for row in rows:
-                fh.write(json.dumps(row, ensure_ascii=False) + "\n")
-                n += 1
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return n
-
-
-def write_json(path: str | Path, obj: object) -> None:
-    """Write one JSON document atomically."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump(obj, fh, indent=2, ensure_ascii=False)
-            fh.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def iter_jsonl(path: str | Path, check: Callable[[object], str | None]) -> Iterator[dict]:
-    """The objects of a JSON-lines file, blank lines skipped. A line that is not JSON, or that
-    ``check`` rejects (it returns the reason, else None), raises ArtifactError naming file and
-    line. Every JSON-lines file the project reads goes through here."""
-    path = Path(path)
-    with path.open(encoding="utf-8") as fh:
-        for lineno, line in enumerate(fh, 1):
-            if not line.strip():
-                continue
-            try:
-                obj = json.loads(line)
-            except json.JSONDecodeError as exc:
-                raise ArtifactError(f"{path}:{lineno}: not valid JSON ({exc.msg})") from None
-            reason = check(obj)
-            if reason:
-                raise ArtifactError(f"{path}:{lineno}: {reason}")
-            yield obj
 
 
 def read_jsonl(path: str | Path) -> list[dict]:

@@ -21,7 +21,7 @@ from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
-from asktoact.errors import CorpusError
+from asktoact.base import CorpusError
 from asktoact.grounding.labels import parse_label
 
 DIALOGUE_DIR = Path("data/dialogue-structure/tab-delimited")

@@ -24,8 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from asktoact.errors import ArtifactError
-from asktoact.grounding.data import write_json
+from asktoact.base import ArtifactError, write_json
 from asktoact.policy import signals
 from asktoact.policy.ask import ThresholdPolicy, policy_from_dict
 from asktoact.policy.mechanisms import MECHANISMS, prune, rerun_text

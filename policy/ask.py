@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from asktoact.errors import ArtifactError
+from asktoact.base import ArtifactError
 from asktoact.policy.signals import FEATURES
 
 TAU_GRID = tuple(round(0.05 * i, 2) for i in range(19))

@@ -17,7 +17,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from asktoact.errors import AskToActError
+from asktoact.base import AskToActError
 from asktoact.grounding.labels import Action, ParsedLabel, parse_label
 from asktoact.sim import constants as C
 from asktoact.sim.actions import EXECUTORS, Outcome

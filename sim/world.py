@@ -16,7 +16,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from asktoact.errors import AskToActError
+from asktoact.base import AskToActError
 from asktoact.grounding.labels import normalize_place
 
 EPS = 1e-6

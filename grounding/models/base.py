@@ -15,8 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from asktoact.errors import ArtifactError
-from asktoact.grounding.data import write_json
+from asktoact.base import ArtifactError, write_json
 from asktoact.grounding.labels import append_clarification, extract_attributes
 
 MANIFEST = "model.json"

@@ -20,7 +20,7 @@ from safetensors.numpy import load_file, save_file
 from sklearn.feature_extraction.text import TfidfVectorizer
 from sklearn.linear_model import LogisticRegression
 
-from asktoact.errors import ArtifactError
+from asktoact.base import ArtifactError
 from asktoact.grounding.models.base import (
     TextClassifier,
     label_indices,

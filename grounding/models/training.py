@@ -12,7 +12,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from asktoact.grounding.data import write_json
+from asktoact.base import write_json
 from asktoact.grounding.models import make_model
 from asktoact.grounding.models.base import TextClassifier, augment_rows, evaluate
 

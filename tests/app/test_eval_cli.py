@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from asktoact.cli import main
+from asktoact.cli.main import main
 from asktoact.grounding.data import write_splits
 from asktoact.grounding.models import make_model
 

@@ -13,7 +13,7 @@ from PIL import Image
 
 os.environ.setdefault("RERUN_ANALYTICS", "false")
 
-from asktoact import recording as R  # noqa: E402
+from asktoact.recording import recorder as R  # noqa: E402
 
 BOXES = [
     {"name": "wall:a:north:0", "kind": "wall", "center": [0, 2, 0.5], "half_size": [2, 0.05, 0.5],

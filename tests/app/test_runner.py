@@ -17,12 +17,9 @@ from PIL import Image
 os.environ.setdefault("RERUN_ANALYTICS", "false")
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from asktoact import recording as R  # noqa: E402
-from asktoact.cli import main  # noqa: E402
-from asktoact.demo import DEMO_EPISODES, cached_model, terminal_commands  # noqa: E402
-from asktoact.grounding.models import make_model  # noqa: E402
-from asktoact.policy import AskToAct, ThresholdPolicy  # noqa: E402
-from asktoact.runner import (  # noqa: E402
+from asktoact.cli.main import main  # noqa: E402
+from asktoact.episodes.demo import DEMO_EPISODES, cached_model, terminal_commands  # noqa: E402
+from asktoact.episodes.runner import (  # noqa: E402
     EpisodeRunner,
     EpisodeSpec,
     KeyboardAnswers,
@@ -30,6 +27,9 @@ from asktoact.runner import (  # noqa: E402
     ScriptedAnswers,
     parse_person_answer,
 )
+from asktoact.grounding.models import make_model  # noqa: E402
+from asktoact.policy import AskToAct, ThresholdPolicy  # noqa: E402
+from asktoact.recording import recorder as R  # noqa: E402
 from asktoact.sim import SimConfig, make_env  # noqa: E402
 
 TINY = [

@@ -15,8 +15,8 @@ from PIL import Image
 
 os.environ.setdefault("RERUN_ANALYTICS", "false")
 
-from asktoact import recording as R  # noqa: E402
-from asktoact.viewer import WebViewerServer, screenshot_recording  # noqa: E402
+from asktoact.recording import recorder as R  # noqa: E402
+from asktoact.recording.viewer import WebViewerServer, screenshot_recording  # noqa: E402
 
 CHROMIUM = "/usr/bin/chromium"
 SHOT_DIR = os.environ.get("ASKTOACT_SCREENSHOT_DIR")  # keep the screenshots here when set
@@ -32,7 +32,7 @@ TINY = [("turn left", "turn left 90 degrees"), ("turn right", "turn right 90 deg
 @pytest.fixture(scope="module")
 def rrd(tmp_path_factory) -> Path:
     """The recording of a short demo run (six episodes) with a tiny real model."""
-    from asktoact.cli import main
+    from asktoact.cli.main import main
     from asktoact.grounding.models import make_model
 
     tmp = tmp_path_factory.mktemp("viewer")
@@ -145,13 +145,13 @@ def test_demo_serve_binds_localhost_and_stops_cleanly(tmp_path):
     import urllib.request
 
     from asktoact.grounding.models import make_model
-    from asktoact.viewer import free_port
+    from asktoact.recording.viewer import free_port
 
     rows = [{"id": str(i), "instruction": t, "label": lab, "file_name": "x.jpg"}
             for i, (t, lab) in enumerate(TINY * 3)]  # fmt: skip
     make_model("tfidf", {"char_ngrams": (0, 0), "max_iter": 200}).fit(rows).save(tmp_path / "m")
     web, grpc = free_port(), free_port()
-    cmd = [sys.executable, "-m", "asktoact.cli", "demo", "--serve", "--model", str(tmp_path / "m"),
+    cmd = [sys.executable, "-m", "asktoact.cli.main", "demo", "--serve", "--model", str(tmp_path / "m"),
            "--record", str(tmp_path / "live.rrd"), "--web-port", str(web), "--grpc-port", str(grpc),
            "--size", "64x48"]  # fmt: skip
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import time
 
-from asktoact.cli import main
+from asktoact.cli.main import main
 from asktoact.grounding.data import load_splits
 from asktoact.grounding.fetch import fetch_scout
 
@@ -42,7 +42,7 @@ def test_fetch_scout_fails_fast_on_a_bad_destination(tmp_path, capsys):
 def test_fetch_scout_with_unreachable_git_remote_fails_cleanly(tmp_path):
     import pytest
 
-    from asktoact.errors import CorpusError
+    from asktoact.base import CorpusError
 
     # A file:// remote that does not exist: git fails at once, no network involved.
     with pytest.raises(CorpusError, match="git clone"):

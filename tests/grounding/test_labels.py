@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from asktoact.cli import main
+from asktoact.cli.main import main
 from asktoact.grounding.labels import (
     SLOTS,
     append_clarification,

@@ -7,7 +7,7 @@ import random
 
 import pytest
 
-from asktoact.cli import main
+from asktoact.cli.main import main
 from asktoact.grounding.data import write_splits
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from asktoact.cli import main
+from asktoact.cli.main import main
 
 
 def test_bench_sim_json(capsys):

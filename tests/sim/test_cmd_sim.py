@@ -6,7 +6,7 @@ import json
 
 import cv2
 
-from asktoact.cli import main
+from asktoact.cli.main import main
 
 
 def test_run_prints_result_json(capsys):

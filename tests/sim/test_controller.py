@@ -119,7 +119,7 @@ def test_compound_result_shape(house):
 
 
 def test_bad_execute_input_is_a_clear_error(house):
-    from asktoact.errors import AskToActError
+    from asktoact.base import AskToActError
 
     with pytest.raises(AskToActError, match="label string"):
         house.execute(42)

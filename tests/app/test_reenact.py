@@ -10,10 +10,10 @@ from pathlib import Path
 import cv2
 import pytest
 
-from asktoact.cli import main
-from asktoact.errors import ArtifactError, CorpusError
-from asktoact.sim.frameindex import command_frame, frame_relpath, read_index
-from asktoact.sim.reenact import ReenactConfig, reenact_all, reenact_trial, summarize, world_of
+from asktoact.base import ArtifactError, CorpusError
+from asktoact.cli.main import main
+from asktoact.episodes.reenact import ReenactConfig, reenact_all, reenact_trial, summarize, world_of
+from asktoact.grounding.frames import command_frame, frame_relpath, read_index
 
 ROOT = os.environ.get("SCOUT_ROOT", "")
 TRIAL = "p9.01_train"

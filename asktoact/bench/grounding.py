@@ -19,7 +19,7 @@ import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 
-from asktoact.errors import AskToActError
+from asktoact.base import AskToActError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -25,7 +25,7 @@ import urllib.request
 from pathlib import Path
 from urllib.parse import quote
 
-from asktoact.errors import AskToActError
+from asktoact.base import AskToActError
 
 TOAST_SECONDS = 8.0  # the viewer's start-up notifications cover part of the window this long
 

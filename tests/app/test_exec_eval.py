@@ -7,17 +7,16 @@ from pathlib import Path
 
 import pytest
 
-from asktoact.cli import main
-from asktoact.errors import ArtifactError
-from asktoact.grounding.data import write_jsonl
-from asktoact.sim import SimConfig, make_env
-from asktoact.sim.exec_eval import (
+from asktoact.base import ArtifactError, write_jsonl
+from asktoact.cli.main import main
+from asktoact.episodes.exec_eval import (
     ExecEvalConfig,
     compare,
     evaluate_episodes,
     placeable_pose,
     run_from,
 )
+from asktoact.sim import SimConfig, make_env
 
 EAST = {"x": 5.0, "y": 1.5, "yaw_deg": 0.0}  # middle of the training alley, facing east
 CASES = {  # id -> (gold, final, expected verdict)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from asktoact.errors import AskToActError
+from asktoact.base import AskToActError
 from asktoact.policy.ask import ASK_POLICIES, DEFAULT_LAMBDA
 from asktoact.policy.mechanisms import MECHANISMS
 
@@ -40,7 +40,7 @@ def register(subparsers) -> None:
 
 def run_eval(args: argparse.Namespace) -> int:
     """Run one evaluation and print the selected operating point's metrics."""
-    from asktoact.evaluation import EvalConfig, evaluate
+    from asktoact.episodes.evaluation import EvalConfig, evaluate
 
     if args.lam < 0:
         raise AskToActError("--lambda must be >= 0")
@@ -57,7 +57,7 @@ def run_eval(args: argparse.Namespace) -> int:
 
 def run_report(args: argparse.Namespace) -> int:
     """Write the combined tables and figure."""
-    from asktoact.evaluation import report
+    from asktoact.episodes.evaluation import report
 
     out = report(args.runs, args.out)
     print(f"wrote {out}/tables.md and {out}/fig2.png")

@@ -11,7 +11,7 @@ import argparse
 import json
 from pathlib import Path
 
-from asktoact.errors import AskToActError
+from asktoact.base import AskToActError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -40,7 +40,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     render.add_argument("--out", type=Path, required=True, help="PNG file to write")
     render.set_defaults(func=_render)
 
-    from asktoact.cmd_exec import register_sim  # `sim reenact` (grounded execution, issue 6)
+    from asktoact.cli.eval_exec import register_sim  # `sim reenact` (grounded execution, issue 6)
 
     register_sim(cmds)
 

@@ -16,8 +16,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from asktoact.errors import ArtifactError
-from asktoact.grounding.data import iter_jsonl
+from asktoact.base import ArtifactError, iter_jsonl
 
 INDEX_FILE = "index.jsonl"
 SUMMARY_FILE = "summary.json"

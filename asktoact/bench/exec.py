@@ -16,7 +16,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from asktoact.errors import AskToActError
+from asktoact.base import AskToActError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -32,7 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run both measurements and print them."""
-    from asktoact.sim.reenact import ReenactConfig, list_trials, reenact_all
+    from asktoact.episodes.reenact import ReenactConfig, list_trials, reenact_all
 
     root = args.scout_root or os.environ.get("SCOUT_ROOT")
     if not root:
@@ -70,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _time_eval_exec(args: argparse.Namespace, root: str, frames: Path, out_dir: Path) -> dict:
-    from asktoact.sim.exec_eval import evaluate_episodes
+    from asktoact.episodes.exec_eval import evaluate_episodes
 
     t0 = time.perf_counter()
     e = evaluate_episodes(args.episodes, root, out_dir, frames_dir=frames, workers=args.workers,

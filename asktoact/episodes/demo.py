@@ -1,5 +1,5 @@
 """The demo: a small cached model, a scripted set of episodes in the ``main`` world, and the
-interactive loop; all through :class:`~asktoact.runner.EpisodeRunner`.
+interactive loop; all through :class:`~asktoact.episodes.runner.EpisodeRunner`.
 
 Without ``--model`` the demo trains a small TF-IDF model on the embedded data once and caches it
 under ``$ASKTOACT_CACHE`` (default ``~/.cache/ask-to-act``); a cache that does not load (an
@@ -18,8 +18,8 @@ from collections.abc import Callable, Iterator
 from dataclasses import replace
 from pathlib import Path
 
-from asktoact.errors import AskToActError
-from asktoact.runner import EpisodeSpec
+from asktoact.base import AskToActError
+from asktoact.episodes.runner import EpisodeSpec
 
 DEMO_MODEL_CONFIG = {"word_ngrams": (1, 2), "char_ngrams": (0, 0), "min_df": 2, "max_iter": 300}
 """Word n-grams seen at least twice: about 16 CPU-seconds of training here (L-BFGS dominates)."""

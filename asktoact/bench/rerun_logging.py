@@ -1,7 +1,7 @@
 """Rerun logging overhead and bytes per episode of the episode runner.
 
-The same scripted episodes run through :class:`~asktoact.runner.EpisodeRunner` with and without a
-:class:`~asktoact.recording.Recorder` (a file sink in a temporary folder), alternating, a few
+The same scripted episodes run through :class:`~asktoact.episodes.runner.EpisodeRunner` with and without a
+:class:`~asktoact.recording.recorder.Recorder` (a file sink in a temporary folder), alternating, a few
 rounds each. Reported: median episode wall time both ways; process CPU time per episode both
 ways (steadier than wall time on a shared machine, and it counts rerun's background encoder
 threads); the wall time spent inside the logging calls (including the after-action frame that
@@ -16,7 +16,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from asktoact.errors import AskToActError
+from asktoact.base import AskToActError
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -30,8 +30,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _episodes(n: int):
-    from asktoact.demo import DEMO_EPISODES, DEMO_START
-    from asktoact.runner import EpisodeSpec
+    from asktoact.episodes.demo import DEMO_EPISODES, DEMO_START
+    from asktoact.episodes.runner import EpisodeSpec
 
     out = []
     for i in range(n):
@@ -44,7 +44,7 @@ def _episodes(n: int):
 def _round(model, agent, env, specs, recorder) -> tuple[list[dict], float]:
     """Per-episode stage seconds, and the process CPU seconds of the round (rerun's background
     encoder threads included) per episode."""
-    from asktoact.runner import EpisodeRunner, ScriptedAnswers
+    from asktoact.episodes.runner import EpisodeRunner, ScriptedAnswers
 
     cpu0 = time.process_time()
     runner = EpisodeRunner(model, agent, env, ScriptedAnswers(), recorder)
@@ -55,7 +55,7 @@ def _round(model, agent, env, specs, recorder) -> tuple[list[dict], float]:
 
 
 def _static_bytes(folder: Path, env, jpeg: int) -> int:
-    from asktoact.recording import Recorder, RecordingConfig
+    from asktoact.recording.recorder import Recorder, RecordingConfig
 
     path = folder / "static.rrd"
     with Recorder(RecordingConfig(path=str(path), jpeg_quality=jpeg)) as rec:
@@ -65,8 +65,8 @@ def _static_bytes(folder: Path, env, jpeg: int) -> int:
 
 def run(args) -> int:
     """Measure and print; returns 0."""
-    from asktoact.demo import load_or_demo_model, make_agent
-    from asktoact.recording import Recorder, RecordingConfig
+    from asktoact.episodes.demo import load_or_demo_model, make_agent
+    from asktoact.recording.recorder import Recorder, RecordingConfig
     from asktoact.sim import SimConfig, make_env
 
     if args.episodes < 1 or args.rounds < 1:

@@ -1,7 +1,7 @@
 """``ask-to-act sim reenact`` (one SCOUT trial) and ``ask-to-act eval-exec`` (execution-level
 evaluation of an ``episodes.jsonl``).
 
-``sim reenact`` is registered under ``sim`` through :func:`register_sim` (``asktoact.cmd_sim``
+``sim reenact`` is registered under ``sim`` through :func:`register_sim` (``asktoact.cli.sim``
 looks for it); ``eval-exec`` is a top-level command through :func:`register`.
 """
 
@@ -11,8 +11,8 @@ import argparse
 import json
 from pathlib import Path
 
-from asktoact.cmd_frames import format_summary, scout_root_of
-from asktoact.errors import AskToActError
+from asktoact.base import AskToActError
+from asktoact.cli.frames import format_summary, scout_root_of
 
 
 def register_sim(cmds: argparse._SubParsersAction) -> None:
@@ -48,9 +48,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run_reenact(args: argparse.Namespace) -> int:
     """Re-enact one trial and print one line per row and the summary."""
-    from asktoact.grounding.data import write_json, write_jsonl
-    from asktoact.sim.frameindex import INDEX_FILE, SUMMARY_FILE
-    from asktoact.sim.reenact import ReenactConfig, reenact_trial, summarize
+    from asktoact.base import write_json, write_jsonl
+    from asktoact.episodes.reenact import ReenactConfig, reenact_trial, summarize
+    from asktoact.grounding.frames import INDEX_FILE, SUMMARY_FILE
 
     try:
         config = ReenactConfig(size=args.size)
@@ -78,7 +78,7 @@ def run_reenact(args: argparse.Namespace) -> int:
 
 def run_eval_exec(args: argparse.Namespace) -> int:
     """Execution-level evaluation; prints the summary table."""
-    from asktoact.sim.exec_eval import ExecEvalConfig, evaluate_episodes, format_exec_summary
+    from asktoact.episodes.exec_eval import ExecEvalConfig, evaluate_episodes, format_exec_summary
 
     if args.workers < 1:
         raise AskToActError("--workers must be at least 1")

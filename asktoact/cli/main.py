@@ -12,18 +12,18 @@ import importlib
 import os
 import sys
 
-from asktoact.errors import AskToActError
+from asktoact.base import AskToActError
 
 # One explicit registry of subcommand modules, in the order they appear in --help.
 COMMAND_MODULES: tuple[str, ...] = (
-    "asktoact.cmd_labels",  # labels parse
-    "asktoact.cmd_data",  # data build | fetch-scout | frames
-    "asktoact.cmd_train",  # train, predict
-    "asktoact.cmd_eval",  # eval (offline Ask-to-Act evaluation)
-    "asktoact.cmd_sim",  # sim run | reenact
-    "asktoact.cmd_exec",  # eval-exec (execution-level evaluation)
-    "asktoact.cmd_demo",  # demo, run
-    "asktoact.cmd_bench",  # bench <target>
+    "asktoact.cli.labels",  # labels parse
+    "asktoact.cli.data",  # data build | fetch-scout | frames
+    "asktoact.cli.train",  # train, predict
+    "asktoact.cli.evaluate",  # eval (offline Ask-to-Act evaluation)
+    "asktoact.cli.sim",  # sim run | reenact
+    "asktoact.cli.eval_exec",  # eval-exec (execution-level evaluation)
+    "asktoact.cli.demo",  # demo, run
+    "asktoact.cli.bench",  # bench <target>
 )
 
 

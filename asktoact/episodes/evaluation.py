@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from asktoact.errors import ArtifactError
-from asktoact.grounding.data import SPLITS, load_splits, write_json, write_jsonl
+from asktoact.base import ArtifactError, write_json, write_jsonl
+from asktoact.grounding.data import SPLITS, load_splits
 from asktoact.policy import AskToAct, QuestionTyper, ThresholdPolicy, oracle_answer, save_policy
 from asktoact.policy.ask import (
     ASK_POLICIES,

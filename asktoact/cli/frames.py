@@ -1,9 +1,9 @@
 """``ask-to-act data frames``: re-enact every SCOUT trial and write a command-time frame per row.
 
-Registered under ``data`` through :func:`register_data` (``asktoact.cmd_data`` looks for it).
+Registered under ``data`` through :func:`register_data` (``asktoact.cli.data`` looks for it).
 Writes ``DIR/<trial>/<utterance id>.png``, ``DIR/index.jsonl`` (command-time pose, gold-label
 execution status per row) and ``DIR/summary.json`` (share of rows whose gold label executes ok,
-per action kind); see :mod:`asktoact.sim.frameindex`.
+per action kind); see :mod:`asktoact.grounding.frames`.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import argparse
 import json
 import os
 
-from asktoact.errors import AskToActError
+from asktoact.base import AskToActError
 
 SCOUT_ROOT_ENV = "SCOUT_ROOT"
 
@@ -47,7 +47,7 @@ def scout_root_of(args: argparse.Namespace) -> str:
 
 def run_frames(args: argparse.Namespace) -> int:
     """Re-enact the trials and print the summary."""
-    from asktoact.sim.reenact import ReenactConfig, reenact_all
+    from asktoact.episodes.reenact import ReenactConfig, reenact_all
 
     if args.workers < 1:
         raise AskToActError("--workers must be at least 1")

@@ -10,7 +10,7 @@ before them (they come first in a trial) are executed too, so the poses of the r
 follow what the real robot did, but they get no record.
 
 :func:`reenact_trial` returns one record per dataset row (schema:
-:mod:`asktoact.sim.frameindex`); :func:`reenact_all` runs trials in parallel processes.
+:mod:`asktoact.grounding.frames`); :func:`reenact_all` runs trials in parallel processes.
 """
 
 from __future__ import annotations
@@ -20,12 +20,12 @@ from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
-from asktoact.errors import CorpusError
+from asktoact.base import CorpusError
+from asktoact.grounding.frames import frame_relpath
 from asktoact.grounding.labels import parse_label
 from asktoact.sim import constants as C
 from asktoact.sim.config import SimConfig
 from asktoact.sim.env import Env, make_env
-from asktoact.sim.frameindex import frame_relpath
 
 NO_IMAGE = "__no_image__"
 BACK_OFF_M = 0.1  # metres driven away from a wall after a blocked move
@@ -204,9 +204,9 @@ def reenact_all(
 
     Returns the summary (see :func:`summarize`) with the wall time and worker count added.
     """
-    from asktoact.grounding.data import write_json, write_jsonl
-    from asktoact.sim.frameindex import INDEX_FILE, SUMMARY_FILE
-    from asktoact.sim.parallel import run_tasks
+    from asktoact.base import write_json, write_jsonl
+    from asktoact.episodes.parallel import run_tasks
+    from asktoact.grounding.frames import INDEX_FILE, SUMMARY_FILE
 
     cfg = config if config is not None else ReenactConfig()
     names = trials if trials is not None else list_trials(scout_root)

@@ -11,10 +11,10 @@ import importlib
 
 # One explicit registry: bench target -> module.
 BENCHES: dict[str, str] = {
-    "grounding": "asktoact.bench_grounding",  # classifier training time, latency, throughput, memory
-    "sim": "asktoact.bench_sim",  # steps/s, real-time factor, render fps
-    "exec": "asktoact.bench_exec",  # re-enactment and execution-level evaluation wall time
-    "logging": "asktoact.bench_logging",  # Rerun logging overhead and bytes per episode
+    "grounding": "asktoact.bench.grounding",  # classifier training time, latency, throughput, memory
+    "sim": "asktoact.bench.sim",  # steps/s, real-time factor, render fps
+    "exec": "asktoact.bench.exec",  # re-enactment and execution-level evaluation wall time
+    "logging": "asktoact.bench.rerun_logging",  # Rerun logging overhead and bytes per episode
 }
 
 

@@ -17,7 +17,7 @@ import time
 from collections import Counter
 from pathlib import Path
 
-from asktoact.errors import AskToActError
+from asktoact.base import AskToActError
 
 DEFAULT_DEMO_RECORDING = "recordings/demo.rrd"
 
@@ -81,7 +81,7 @@ def _size(text: str) -> tuple[int, int]:
 
 
 def _recorder(args, path: str | None, focus=None):
-    from asktoact.recording import Recorder, RecordingConfig
+    from asktoact.recording.recorder import Recorder, RecordingConfig
 
     if path is None and not (args.spawn or args.serve):
         return None
@@ -95,8 +95,8 @@ def _recorder(args, path: str | None, focus=None):
 
 def _setup(args, answers, record_path: str | None, log=print):
     """Model, agent, environment, recorder and runner from the parsed arguments."""
-    from asktoact.demo import load_or_demo_model, make_agent
-    from asktoact.runner import EpisodeRunner, RunnerConfig
+    from asktoact.episodes.demo import load_or_demo_model, make_agent
+    from asktoact.episodes.runner import EpisodeRunner, RunnerConfig
     from asktoact.sim import SimConfig, make_env
 
     model = load_or_demo_model(args.model, log=log)
@@ -117,7 +117,7 @@ def _web(args, runner):
     """With --serve: the web viewer page (127.0.0.1) on the run's live gRPC stream."""
     if not args.serve or runner.recorder is None:
         return None
-    from asktoact.viewer import WebViewerServer
+    from asktoact.recording.viewer import WebViewerServer
 
     server = WebViewerServer(runner.recorder.urls["grpc"], web_port=args.web_port).start()
     atexit.register(server.stop)  # never leave the viewer server behind
@@ -161,7 +161,7 @@ def _scripted(args) -> list:
     default start)."""
     from dataclasses import replace
 
-    from asktoact.demo import DEMO_EPISODES, DEMO_START
+    from asktoact.episodes.demo import DEMO_EPISODES, DEMO_START
 
     start = args.start or (DEMO_START if args.world == "main" else None)
     return [replace(DEMO_EPISODES[0], start=start), *DEMO_EPISODES[1:]]
@@ -169,8 +169,8 @@ def _scripted(args) -> list:
 
 def run_demo(args) -> int:
     """``ask-to-act demo``."""
-    from asktoact.demo import terminal_commands
-    from asktoact.runner import KeyboardAnswers, ScriptedAnswers
+    from asktoact.episodes.demo import terminal_commands
+    from asktoact.episodes.runner import KeyboardAnswers, ScriptedAnswers
 
     t0 = time.perf_counter()
     answers = KeyboardAnswers() if args.interactive else ScriptedAnswers()
@@ -187,8 +187,8 @@ def run_demo(args) -> int:
           f"{time.perf_counter() - t0:.1f} s")  # fmt: skip
     _finish(args, runner, args.record, web)
     if args.screenshot and args.record:
-        from asktoact.recording import TIMELINE_SIM
-        from asktoact.viewer import screenshot_recording
+        from asktoact.recording.recorder import TIMELINE_SIM
+        from asktoact.recording.viewer import screenshot_recording
 
         asked = [r.index for r in results if r.asked] or [len(results) - 1]
         at = runner.recorder.spans[asked[-1]][1] if results else 0.0  # the last question asked
@@ -201,8 +201,8 @@ def run_eval(args) -> int:
     """``ask-to-act run``."""
     from tqdm import tqdm
 
+    from asktoact.episodes.runner import OracleAnswers, ScriptedAnswers, specs_from_rows
     from asktoact.grounding.data import load_split
-    from asktoact.runner import OracleAnswers, ScriptedAnswers, specs_from_rows
 
     if args.model is None:
         raise AskToActError("`run` needs --model DIR (train one with `ask-to-act train`)")
@@ -223,7 +223,7 @@ def run_eval(args) -> int:
     wall = time.perf_counter() - t0
     _print_summary(results, wall)
     if args.out:
-        from asktoact.grounding.data import write_jsonl
+        from asktoact.base import write_jsonl
 
         write_jsonl(args.out, (r.to_dict() for r in results))
         print(f"episodes: {args.out}")

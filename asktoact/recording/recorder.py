@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 # The project-wide convention; the rerun binaries read their opt-out from rerun's config file,
-# which asktoact.viewer sets (`rerun analytics disable`) before it starts any viewer.
+# which asktoact.recording.viewer sets (`rerun analytics disable`) before it starts any viewer.
 os.environ.setdefault("RERUN_ANALYTICS", "false")
 
 import rerun as rr  # noqa: E402
@@ -175,7 +175,7 @@ class Recorder:
             return
         sinks: list = [rr.FileSink(cfg.path)] if cfg.path is not None else []
         if cfg.spawn:
-            from asktoact.viewer import spawn_native_viewer
+            from asktoact.recording.viewer import spawn_native_viewer
 
             url = spawn_native_viewer(cfg.grpc_port)
             sinks.append(rr.GrpcSink(url))
@@ -402,7 +402,7 @@ def read_recording(path: str | Path) -> dict[str, list[dict]]:
 
     path = Path(path)
     if not path.is_file():
-        from asktoact.errors import ArtifactError
+        from asktoact.base import ArtifactError
 
         raise ArtifactError(f"recording not found: {path}")
     out: dict[str, list[dict]] = {}

@@ -10,7 +10,7 @@ import argparse
 import json
 import sys
 
-from asktoact.errors import AskToActError
+from asktoact.base import AskToActError
 
 # CLI flag (argparse dest) -> transformer config field; only flags given are passed on.
 TRANSFORMER_FLAGS = {

@@ -21,8 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from asktoact.errors import ArtifactError, AskToActError
-from asktoact.grounding.data import iter_jsonl
+from asktoact.base import ArtifactError, AskToActError, iter_jsonl
 
 POLICIES = {"always_act": "top1", "ask_to_act": "final"}  # summary name -> result key
 KINDS = ("turn", "face", "move", "goto", "photo", "compound", "other")
@@ -68,7 +67,7 @@ def _episode_problem(ep: object) -> str | None:
 
 def kind_of(label: str) -> str:
     """The action kind a label is scored under (one of :data:`KINDS`)."""
-    from asktoact.sim.reenact import action_kind
+    from asktoact.episodes.reenact import action_kind
 
     kind = action_kind(label)
     return kind if kind in KINDS else "other"
@@ -168,10 +167,10 @@ def command_poses(
     ids: list[str], scout_root: str | Path, frames_dir: str | Path | None, workers: int
 ) -> dict[str, dict]:
     """Row id -> frames-index record (pose, world) from ``frames_dir``, else by re-enacting."""
-    from asktoact.sim.reenact import ReenactConfig, reenact_all
+    from asktoact.episodes.reenact import ReenactConfig, reenact_all
 
     if frames_dir is not None:
-        from asktoact.sim.frameindex import read_index
+        from asktoact.grounding.frames import read_index
 
         index = read_index(frames_dir)
     else:
@@ -181,7 +180,7 @@ def command_poses(
         with tempfile.TemporaryDirectory(prefix="asktoact-poses-") as tmp:
             reenact_all(scout_root, tmp, ReenactConfig(frames=False), trials=trials,
                         workers=workers, progress=False)  # fmt: skip
-            from asktoact.sim.frameindex import read_index
+            from asktoact.grounding.frames import read_index
 
             index = read_index(tmp)
     return index
@@ -199,8 +198,8 @@ def evaluate_episodes(
     progress: bool = True,
 ) -> dict:
     """Evaluate every episode in parallel; write ``results.jsonl`` and ``summary.json``."""
-    from asktoact.grounding.data import write_json, write_jsonl
-    from asktoact.sim.parallel import run_tasks
+    from asktoact.base import write_json, write_jsonl
+    from asktoact.episodes.parallel import run_tasks
 
     cfg = config if config is not None else ExecEvalConfig()
     t0 = time.perf_counter()

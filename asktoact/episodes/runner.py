@@ -9,7 +9,7 @@ One episode::
 
 Scripted evaluation (``ask-to-act run``), the demo and interactive use are this same
 :class:`EpisodeRunner` with a different answer source and output. Every episode can be logged to
-a Rerun recording through :class:`~asktoact.recording.Recorder`.
+a Rerun recording through :class:`~asktoact.recording.recorder.Recorder`.
 """
 
 from __future__ import annotations

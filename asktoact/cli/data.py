@@ -1,6 +1,6 @@
 """``ask-to-act data build | fetch-scout``: SCOUT++-style splits from the corpus or the
 embedded generator, and the public corpus itself (``data frames`` is added by
-:mod:`asktoact.cmd_frames`)."""
+:mod:`asktoact.cli.frames`)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import argparse
 import os
 import sys
 
-from asktoact.cmd_frames import register_data as register_frames
+from asktoact.cli.frames import register_data as register_frames
 from asktoact.grounding.data import write_splits
 
 SCOUT_ROOT_ENV = "SCOUT_ROOT"

@@ -1,0 +1,1 @@
+"""Benchmarks behind `ask-to-act bench <target>`: each module measures and prints, never asserts."""
