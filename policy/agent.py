@@ -129,8 +129,8 @@ class AskToAct:
         no usable answer, ``NO_VALUE``, or a confirmation of a proposed label (not a slot value;
         "yes" keeps the top-1 it proposed, and "no" names no alternative for the model)."""
         q = decision.question
-        if not decision.asked or q is None or q.proposed is not None:
-            return None
+        if not decision.asked or q is None or q.proposed is not None or q.closed:
+            return None  # a closed choice (paper protocol) names no slot value to append
         return rerun_text(decision.instruction, q.slot, answer)
 
     def resolve(self, decision: Decision, answer: str | None,
@@ -146,7 +146,8 @@ class AskToAct:
         if not decision.asked or q is None:
             return Resolution(top1, False, None)
         if self.mechanism == "prune":
-            final = prune(decision.top_labels, q.slot, answer, q.proposed)
+            final = prune(decision.top_labels, q.slot, answer, q.proposed,
+                          q.options if q.closed else None)  # fmt: skip
             return Resolution(final, final != top1, answer)
         text = self.clarified_instruction(decision, answer)
         if text is None:

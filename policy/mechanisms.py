@@ -20,7 +20,7 @@ from collections.abc import Sequence
 from functools import lru_cache
 
 from asktoact.grounding.labels import append_clarification, extract_attributes
-from asktoact.policy.oracle import NO_VALUE
+from asktoact.policy.oracle import NEITHER, NO_VALUE
 
 MECHANISMS = ("prune", "rerun")
 
@@ -35,29 +35,44 @@ def label_attributes(label: str) -> dict[str, str]:
     return dict(_attributes(label))
 
 
-def compatible(label: str, slot: str, value: str, proposed: str | None = None) -> bool:
-    """Whether ``label`` agrees with the answer ``value`` to a question about ``slot``."""
+def compatible(
+    label: str,
+    slot: str,
+    value: str,
+    proposed: str | None = None,
+    options: Sequence[str] | None = None,
+) -> bool:
+    """Whether ``label`` agrees with the answer ``value`` to a question about ``slot``.
+
+    ``options`` are a closed question's offered values: the answer :data:`NEITHER` keeps the
+    labels whose value is none of them."""
     if proposed is not None:  # a confirmation of one proposed label
         return (label == proposed) == (value == "yes")
     attrs = label_attributes(label)
+    if options is not None and value == NEITHER:
+        return attrs.get(slot) not in options
     if value == NO_VALUE:
         return slot not in attrs
     return attrs.get(slot) == value
 
 
 def prune(
-    candidates: Sequence[str], slot: str, value: str | None, proposed: str | None = None
+    candidates: Sequence[str],
+    slot: str,
+    value: str | None,
+    proposed: str | None = None,
+    options: Sequence[str] | None = None,
 ) -> str:
     """The highest-ranked candidate compatible with the answer; the first when none is.
 
-    ``candidates`` are the top-k labels, most probable first.
+    ``candidates`` are the top-k labels, most probable first; ``options``: see :func:`compatible`.
     """
     if not candidates:
         raise ValueError("prune needs at least one candidate")
     if value is None:
         return candidates[0]
     for label in candidates:
-        if compatible(label, slot, value, proposed):
+        if compatible(label, slot, value, proposed, options):
             return label
     return candidates[0]
 

@@ -53,9 +53,11 @@ def test_mined_type_is_the_slot_that_recovers_gold_on_validation():
 
 
 def test_question_map_round_trips_through_json(tmp_path):
-    typer = QuestionTyper({"x || y": "target"}, source="test")
+    typer = QuestionTyper({"x || y": "target"}, source="test", protocol="open-target")
     path = tmp_path / "map.json"
     path.write_text(__import__("json").dumps({"question_map": typer.to_dict()}))
     again = QuestionTyper.load(path)
     assert again.pair_types == {"x || y": "target"} and again.source == "test"
+    assert again.protocol == "open-target"
     assert QuestionTyper.load(None).pair_types == {}
+    assert QuestionTyper.load(None).protocol == "paper"
