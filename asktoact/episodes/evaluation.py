@@ -17,7 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from asktoact.base import ArtifactError, write_json, write_jsonl
+from asktoact.base import ArtifactError, write_json
+from asktoact.episodes.record import EPISODES_FILE, EpisodeRecord, write_episodes
 from asktoact.grounding.data import SPLITS, load_splits
 from asktoact.policy import AskToAct, QuestionTyper, ThresholdPolicy, oracle_answer, save_policy
 from asktoact.policy.ask import (
@@ -33,7 +34,6 @@ from asktoact.policy.metrics import ambiguity_at_k, detection_scores, summarize
 from asktoact.policy.report import write_fig2, write_tables
 from asktoact.policy.signals import feature_matrix
 
-EPISODES_FILE = "episodes.jsonl"
 METRICS_FILE = "metrics.json"
 NO_AUG_NOTE = ("append-and-rerun on a model trained without clarification augmentation: the paper "
                "(VI-A) finds such a model ignores the appended text; train with --clar-aug 0.55")  # fmt: skip
@@ -192,24 +192,24 @@ def fit_policy(cfg: EvalConfig, val: Scored, now: np.ndarray, if_asked: np.ndarr
     return LearnedPolicy.fit(features, target, tau=best["tau"], seed=cfg.seed), points, best
 
 
-def run_episodes(agent: AskToAct, model, scored: Scored, classes) -> list[dict]:
+def run_episodes(agent: AskToAct, model, scored: Scored, classes) -> list[EpisodeRecord]:
     """The reported episodes, each decided and resolved by the agent (one code path)."""
     decisions = [
         agent.decide(p, classes, t) for p, t in zip(scored.probs, scored.instructions, strict=True)
     ]
+    tau = float(getattr(agent.policy, "tau", float("nan")))
     out = []
-    for row, d, res in zip(
-        scored.rows, decisions, resolve_all(agent, model, scored, decisions), strict=True
+    for i, (row, d, res) in enumerate(
+        zip(scored.rows, decisions, resolve_all(agent, model, scored, decisions), strict=True)
     ):
-        out.append({
-            "id": row["id"], "instruction": row["instruction"], "gold": row["label"],
-            "top5": list(d.top_labels), "top5_probs": [round(p, 6) for p in d.top_probs],
-            "margin": d.margin, "entropy": d.entropy, "confidence": d.confidence, "asked": d.asked,
-            "question_type": d.question.type if d.question else None,
-            "question": d.question.text if d.question else None,
-            "slot": d.question.slot if d.question else None,
-            "answer": res.answer, "final": res.final, "correct": res.final == row["label"],
-        })  # fmt: skip
+        out.append(EpisodeRecord(
+            id=row["id"], index=i, instruction=row["instruction"], gold_label=row["label"],
+            top_labels=list(d.top_labels), top_probs=[round(p, 6) for p in d.top_probs],
+            margin=d.margin, entropy=d.entropy, confidence=d.confidence, tau=tau, asked=d.asked,
+            question=d.question.to_dict() if d.question else None,
+            answer_text=res.answer, answer_value=res.answer, final_label=res.final,
+            correct=res.final == row["label"],
+        ))  # fmt: skip
     return out
 
 
@@ -295,7 +295,7 @@ def evaluate(cfg: EvalConfig, out_dir: str | Path, *, log=print) -> dict:
         "question_map_pairs": len(typer.pair_types),
         "code_version": _code_version(), "notes": _notes(cfg, info, typer),
     })  # fmt: skip
-    write_jsonl(out / EPISODES_FILE, episodes)
+    write_episodes(out / EPISODES_FILE, episodes)
     write_json(out / METRICS_FILE, metrics)
     save_policy(out, agent, {"model": str(cfg.model), "lambda": cfg.lam, "selected": best})
     write_tables(out / "tables.md", [metrics])
@@ -306,20 +306,20 @@ def evaluate(cfg: EvalConfig, out_dir: str | Path, *, log=print) -> dict:
 def _test_metrics(cfg: EvalConfig, agent: AskToAct, model, test: Scored, classes, episodes) -> dict:
     """Test metrics of the episodes, the test sweep for Fig. 2 and the learned score's AUCs."""
     metrics = summarize(
-        correct=np.array([e["correct"] for e in episodes]),
-        correct_now=np.array([e["top5"][0] == e["gold"] for e in episodes]),
-        asked=np.array([e["asked"] for e in episodes]),
-        top_labels=[e["top5"] for e in episodes], golds=test.golds,
-        margins=np.array([e["margin"] for e in episodes]),
+        correct=np.array([e.correct for e in episodes]),
+        correct_now=np.array([e.top1 == e.gold_label for e in episodes]),
+        asked=np.array([e.asked for e in episodes]),
+        top_labels=[e.top_labels for e in episodes], golds=test.golds,
+        margins=np.array([e.margin for e in episodes]),
     )  # fmt: skip
     now, if_asked = counterfactual(agent, model, test, classes)
     features = feature_matrix(test.probs, test.instructions)
     metrics["test_sweep"] = sweep(agent.policy.confidence(features), now, if_asked, lam=cfg.lam)
-    types = Counter(e["question_type"] for e in episodes if e["asked"])
+    types = Counter(e.question["type"] for e in episodes if e.asked)
     metrics["question_types"] = dict(types.most_common())
     metrics["learned_auroc"] = metrics["learned_auprc"] = None
     if isinstance(agent.policy, LearnedPolicy):
-        ambig = ambiguity_at_k([e["top5"] for e in episodes], test.golds)
+        ambig = ambiguity_at_k([e.top_labels for e in episodes], test.golds)
         auroc, auprc = detection_scores(ambig, agent.policy.help_probability(features))
         metrics.update(learned_auroc=auroc, learned_auprc=auprc)
     return metrics

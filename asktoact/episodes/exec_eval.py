@@ -1,6 +1,7 @@
 """Execution-level evaluation: do the predicted and the gold label put the robot in the same place?
 
-For each episode (a row of ``episodes.jsonl`` written by ``ask-to-act eval``) the robot is put at
+For each episode (an :class:`~asktoact.episodes.record.EpisodeRecord` of an ``episodes.jsonl``
+written by ``ask-to-act eval`` or ``run``) the robot is put at
 the row's command-time pose (from a frames index, or by re-enacting the row's trial), then the
 gold label, the always-act label (``top5[0]``) and the Ask-to-Act label (``final``) are each
 executed from that same pose. A prediction succeeds when its end pose agrees with the gold
@@ -12,7 +13,6 @@ apart from gross errors, and label accuracy sits beside execution success, per a
 
 from __future__ import annotations
 
-import itertools
 import math
 import time
 from collections import defaultdict
@@ -21,9 +21,13 @@ from pathlib import Path
 
 import numpy as np
 
-from asktoact.base import ArtifactError, AskToActError, iter_jsonl
+from asktoact.base import ArtifactError, AskToActError
+from asktoact.episodes.record import EpisodeRecord
+from asktoact.episodes.record import read_episodes as read_records
 
 POLICIES = {"always_act": "top1", "ask_to_act": "final"}  # summary name -> result key
+# Policies and their labels come from the record: always-act is EpisodeRecord.top1 (the top
+# candidate), Ask-to-Act is EpisodeRecord.final_label.
 KINDS = ("turn", "face", "move", "goto", "photo", "compound", "other")
 
 
@@ -47,22 +51,16 @@ class ExecEvalConfig:
             raise ValueError("near_heading_deg must be >= heading_tol_deg; chunk >= 1")
 
 
-def read_episodes(path: str | Path, limit: int | None = None) -> list[dict]:
-    """Episodes with at least ``id``, ``gold``, ``final`` and ``top5``."""
-    path = Path(path)
-    if not path.is_file():
-        raise ArtifactError(f"episodes file not found: {path}")
-    if limit is not None and limit < 1:
-        raise AskToActError(f"the episode limit must be at least 1, got {limit}")
-    episodes = iter_jsonl(path, _episode_problem)
-    return list(itertools.islice(episodes, limit))
-
-
-def _episode_problem(ep: object) -> str | None:
-    """Why a parsed line is not an episode, or None."""
-    if not isinstance(ep, dict) or not all(k in ep for k in ("id", "gold", "final")):
-        return "not an episode (needs id, gold, final, top5)"
-    return None
+def read_episodes(path: str | Path, limit: int | None = None) -> list[EpisodeRecord]:
+    """Episode records that carry a gold label (``eval`` or ``run`` with gold labels)."""
+    episodes = read_records(path, limit)
+    lacking = [e.id for e in episodes if e.gold_label is None]
+    if lacking:
+        raise ArtifactError(
+            f"{path}: {len(lacking)} episodes have no gold label (first: {lacking[0]}); "
+            "execution scoring compares against the gold label's execution"
+        )
+    return episodes
 
 
 def kind_of(label: str) -> str:
@@ -119,23 +117,22 @@ def _pose_json(p: dict) -> dict:
     return {k: round(float(v), 4) for k, v in p.items()}
 
 
-def evaluate_one(env, ep: dict, pose: dict, cfg: ExecEvalConfig) -> dict:
+def evaluate_one(env, ep: EpisodeRecord, pose: dict, cfg: ExecEvalConfig) -> dict:
     """The per-row result: gold, always-act and Ask-to-Act executions from one pose."""
     pose, nudge = placeable_pose(env, pose)
-    top5 = ep.get("top5") or [ep["final"]]
-    labels = {"gold": ep["gold"], "top1": top5[0], "final": ep["final"]}
+    labels = {"gold": ep.gold_label, "top1": ep.top1, "final": ep.final_label}
     runs: dict[str, dict] = {}
     for key, label in labels.items():
         same = next((k for k in runs if labels[k] == label), None)  # deterministic: reuse
         runs[key] = runs[same] if same else run_from(env, pose, label)
-    out = {"id": ep["id"], "world": env.world.name, "kind": kind_of(ep["gold"]),
-           "asked": bool(ep.get("asked")), "pose": _pose_json(pose), "nudged_m": nudge}  # fmt: skip
+    out = {"id": ep.id, "world": env.world.name, "kind": kind_of(ep.gold_label),
+           "asked": bool(ep.asked), "pose": _pose_json(pose), "nudged_m": nudge}  # fmt: skip
     for key, label in labels.items():
         r = runs[key]
         entry = {"label": label, "status": r["status"], "end_pose": _pose_json(r["end_pose"]),
                  "photo": r["photo"]}  # fmt: skip
         if key != "gold":
-            entry["label_correct"] = label == ep["gold"]
+            entry["label_correct"] = label == ep.gold_label
             entry.update(compare(r, runs["gold"], cfg))
         out[key] = entry
     return out
@@ -156,7 +153,7 @@ def _chunk_task(args: tuple) -> list[dict]:
             try:
                 out.append(evaluate_one(envs[world], ep, pose, cfg))
             except AskToActError as exc:  # a pose the robot cannot be put at
-                out.append({"id": ep["id"], "kind": kind_of(ep["gold"]), "error": str(exc)})
+                out.append({"id": ep.id, "kind": kind_of(ep.gold_label), "error": str(exc)})
     finally:
         for env in envs.values():
             env.close()
@@ -204,17 +201,17 @@ def evaluate_episodes(
     cfg = config if config is not None else ExecEvalConfig()
     t0 = time.perf_counter()
     episodes = read_episodes(episodes_path, limit)
-    index = command_poses([e["id"] for e in episodes], scout_root, frames_dir, workers)
+    index = command_poses([e.id for e in episodes], scout_root, frames_dir, workers)
     t_poses = time.perf_counter() - t0
-    items = [(e, index[e["id"]]["pose"], index[e["id"]]["world"]) for e in episodes
-             if e["id"] in index]  # fmt: skip
-    missing = [e["id"] for e in episodes if e["id"] not in index]
-    items.sort(key=lambda it: (it[2], it[0]["id"]))  # one world per chunk, mostly
+    items = [(e, index[e.id]["pose"], index[e.id]["world"]) for e in episodes
+             if e.id in index]  # fmt: skip
+    missing = [e.id for e in episodes if e.id not in index]
+    items.sort(key=lambda it: (it[2], it[0].id))  # one world per chunk, mostly
     chunks = [(items[i : i + cfg.chunk], cfg) for i in range(0, len(items), cfg.chunk)]
     done = run_tasks(_chunk_task, chunks, workers=workers, desc="executing", unit="row",
                      weight=lambda c: len(c[0]), progress=progress)  # fmt: skip
     results = [r for rows in done for r in rows]
-    order = {e["id"]: i for i, e in enumerate(episodes)}
+    order = {e.id: i for i, e in enumerate(episodes)}
     results.sort(key=lambda r: order[r["id"]])
     out = Path(out_dir)
     write_jsonl(out / "results.jsonl", results)

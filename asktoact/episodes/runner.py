@@ -5,7 +5,7 @@ One episode::
     command (+ command-time frame) -> classifier p(label | command, frame)
       -> AskToAct.decide (act now, or one question)
       -> answer (oracle | scripted | a person at the keyboard) -> slot value via the grammar
-      -> AskToAct.resolve -> final label -> Env.execute -> EpisodeResult
+      -> AskToAct.resolve -> final label -> Env.execute -> EpisodeRecord
 
 Scripted evaluation (``ask-to-act run``), the demo and interactive use are this same
 :class:`EpisodeRunner` with a different answer source and output. Every episode can be logged to
@@ -16,10 +16,11 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterable
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
+from asktoact.episodes.record import EpisodeRecord
 from asktoact.grounding.labels import canonicalize, parse_answer
 from asktoact.policy import oracle_answer
 from asktoact.sim.render import RenderUnavailable
@@ -115,46 +116,7 @@ def parse_person_answer(question, text: str | None) -> str | None:
 
 # ---------------------------------------------------------------- results
 
-
-@dataclass
-class EpisodeResult:
-    """Everything one episode decided and did (JSON-ready through :meth:`to_dict`)."""
-
-    index: int
-    id: str
-    instruction: str
-    gold_label: str | None
-    top_labels: list[str]
-    top_probs: list[float]
-    margin: float
-    entropy: float
-    tau: float
-    asked: bool
-    question: dict | None
-    answer_text: str | None
-    answer_value: str | None
-    final_label: str
-    correct: bool | None  # final label == gold (canonical); None without a gold label
-    status: str  # execution status: ok | blocked | timeout | unsupported
-    start_pose: dict
-    end_pose: dict
-    sim_seconds: float
-    seconds: dict = field(default_factory=dict)  # wall time per stage
-
-    def to_dict(self) -> dict:
-        """The record as plain JSON-ready data."""
-        return asdict(self)
-
-    def line(self) -> str:
-        """One printed line: command -> asked? question / answer -> action -> status."""
-        if self.asked and self.question:
-            said = self.answer_text if self.answer_text else "(no answer)"
-            ask = f"ask: {self.question['text']} / {said!r} -> {self.answer_value}"
-        else:
-            ask = f"act (margin {self.margin:.2f} >= tau {self.tau:.2f})"
-        return (
-            f"[{self.index}] {self.instruction!r} -> {ask} -> {self.final_label!r} -> {self.status}"
-        )
+EpisodeResult = EpisodeRecord  # the runner's older name for the one episode record
 
 
 # ---------------------------------------------------------------- the runner
@@ -195,7 +157,7 @@ class EpisodeRunner:
         )
         return np.asarray(self.model.predict_proba([text], images=images), dtype=np.float64)[0]
 
-    def run(self, spec: EpisodeSpec) -> EpisodeResult:
+    def run(self, spec: EpisodeSpec) -> EpisodeRecord:
         """Run one episode and return its result."""
         t = {"start": time.perf_counter()}
         index, self.count = self.count, self.count + 1
@@ -223,7 +185,7 @@ class EpisodeRunner:
         result.seconds = _stage_seconds(t)
         return result
 
-    def run_all(self, specs: Iterable[EpisodeSpec], on_result=None) -> list[EpisodeResult]:
+    def run_all(self, specs: Iterable[EpisodeSpec], on_result=None) -> list[EpisodeRecord]:
         """Run episodes in order; ``on_result(result)`` is called after each."""
         results = []
         for spec in specs:
@@ -247,7 +209,7 @@ class EpisodeRunner:
             rec.log_answer(answer.text, answer.value)
         rec.log_action(final)
 
-    def _log_after(self, result: EpisodeResult, executed) -> None:
+    def _log_after(self, result: EpisodeRecord, executed) -> None:
         if self.recorder is None:
             return
         after = self._frame() if self.config.record_frames else None
@@ -258,13 +220,13 @@ class EpisodeRunner:
     def _tau(self) -> float:
         return float(getattr(self.agent.policy, "tau", float("nan")))
 
-    def _result(self, index, spec, decision, answer, final, executed) -> EpisodeResult:
+    def _result(self, index, spec, decision, answer, final, executed) -> EpisodeRecord:
         gold = spec.gold_label
-        return EpisodeResult(
+        return EpisodeRecord(
             index=index, id=spec.id or str(index), instruction=spec.instruction, gold_label=gold,
             top_labels=list(decision.top_labels), top_probs=[float(p) for p in decision.top_probs],
             margin=float(decision.margin), entropy=float(decision.entropy), tau=self._tau(),
-            asked=bool(decision.asked),
+            confidence=float(decision.confidence), asked=bool(decision.asked),
             question=decision.question.to_dict() if decision.question else None,
             answer_text=answer.text, answer_value=answer.value, final_label=final,
             correct=None if gold is None else canonicalize(final) == canonicalize(gold),

@@ -59,8 +59,8 @@ def test_eval_writes_the_report_files(setup, mechanism, policy):
     assert code == 0
     episodes = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
     assert len(episodes) == len(_rows("test", 2))
-    keys = {"id", "instruction", "gold", "top5", "top5_probs", "margin", "entropy", "asked",
-            "question_type", "question", "answer", "final", "correct"}  # fmt: skip
+    keys = {"id", "instruction", "gold_label", "top_labels", "top_probs", "margin", "entropy",
+            "asked", "question", "answer_value", "final_label", "correct", "schema_version"}
     assert keys <= set(episodes[0])
     metrics = json.loads((out / "metrics.json").read_text())
     for key in ("tau", "accuracy", "always_act_accuracy", "qe", "answerable_at5", "wasted_at5",
@@ -93,7 +93,7 @@ def test_the_ambiguous_turns_are_asked_and_pruning_recovers_them(setup):
     episodes = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
     turns = [e for e in episodes if e["instruction"] == "turn"]
     assert metrics["accuracy"] > metrics["always_act_accuracy"]
-    assert all(e["asked"] and e["question_type"] == "direction" and e["correct"] for e in turns)
+    assert all(e["asked"] and e["question"]["type"] == "direction" and e["correct"] for e in turns)
 
 
 def test_eval_report_combines_runs_and_bad_input_is_an_error(setup, capsys):
