@@ -15,11 +15,19 @@ from __future__ import annotations
 import re
 from dataclasses import asdict, dataclass, field
 
-from asktoact.grounding.numbers import NUMBER_WORD_PATTERN, format_number, parse_number
+from asktoact.grounding.numbers import (
+    NUMBER_WORD_PATTERN,
+    format_number,
+    number_problem,
+    parse_number,
+)
 
 ACTION_KINDS = ("turn", "face", "move", "goto", "photo", "stop", "cancel", "unparsed")
 SLOTS = ("direction", "angle", "distance", "traversal", "image", "confirmation", "target")
-"""Clarification slots, in the paper's order of confusion types."""
+"""Clarification slots: the paper's six question types' slots in its order, then ``target``
+(ours: the open-target protocol's extension)."""
+PAPER_SLOTS = SLOTS[:6]
+"""The slots of the paper's six question types (no ``target``)."""
 
 COMPASS = {
     "n": "north", "s": "south", "e": "east", "w": "west",
@@ -57,6 +65,7 @@ class Action:
     mode: str | None = None  # goto: into|through|to
     target: str | None = None  # goto: place or relative landmark; photo: what to photograph
     text: str | None = None  # unparsed: the raw text
+    reason: str | None = None  # unparsed: why the text was refused, when it was (a bad number)
 
     def to_dict(self) -> dict:
         """The action as a JSON-ready dict without the fields that do not apply."""
@@ -252,6 +261,9 @@ def parse_clause(clause: str) -> Action:
         return Action("stop")
     if c in ("cancel", "cancel command", "cancel that", "never mind", "nevermind"):
         return Action("cancel")
+    problem = number_problem(c)
+    if problem is not None:  # "move forward -5 feet", "turn 1e400": refused, never a goto target
+        return Action("unparsed", text=c[:80], reason=f"{problem} in {c[:60]!r}")
     photo = _PHOTO.match(c)
     if photo:
         return Action(
@@ -267,7 +279,7 @@ def parse_clause(clause: str) -> Action:
 # ---------------------------------------------------------------- whole labels
 
 _SPLIT = re.compile(
-    r"\s*,\s*|\s+(?:and\s+)?then\s+|\s+and\s+(?=(?:turn|move|send|take|image|photo|go|face|back)\b)"
+    r"\s*,(?!\d{3}(?!\d))\s*|\s+(?:and\s+)?then\s+|\s+and\s+(?=(?:turn|move|send|take|image|photo|go|face|back)\b)"
 )
 _CONNECTIVES = {"then", "and", "and then", "next", "can you", "could you", "please", "robot"}
 _PHOTO_SUFFIX = re.compile(
@@ -302,6 +314,9 @@ def parse_label(text: object) -> ParsedLabel:
     norm = normalize_text(raw)
     clauses = _clauses(norm)
     actions = tuple(parse_clause(c) for c in clauses) or (Action("unparsed", text=""),)
+    if len(raw) > MAX_LABEL_CHARS:  # the tail was never read: say so, never a silent "ok"
+        cut = f"text after character {MAX_LABEL_CHARS} of {len(raw)}"
+        actions += (Action("unparsed", text="...", reason=f"label cut short: {cut} not read"),)
     canonical = ", ".join(_render(a) for a in actions)
     return ParsedLabel(
         raw=raw, canonical=canonical, actions=actions, attributes=_attributes(actions)

@@ -7,6 +7,7 @@ numbers through :func:`parse_number`.
 
 from __future__ import annotations
 
+import math
 import re
 
 UNITS_WORDS = {
@@ -21,9 +22,12 @@ TENS_WORDS = {
 }  # fmt: skip
 FRACTION_WORDS = {"half": 0.5, "quarter": 0.25}
 
-_DIGITS = re.compile(r"^\d*\.?\d+$")
+_DIGITS = re.compile(r"^(?:\d{1,3}(?:,\d{3})+(?:\.\d+)?|\d*\.?\d+)$")
+MAX_NUMBER = 1e6
+"""Larger magnitudes are refused: no robot command needs a million feet or degrees, and a
+400-digit number would overflow a float ("1e400" -> inf)."""
 NUMBER_WORD_PATTERN = (
-    r"(?:\d*\.\d+|\d+(?:\.\d+)?|(?:(?:"
+    r"(?:\d{1,3}(?:,\d{3})+(?:\.\d+)?(?!\d)|\d*\.\d+|\d+(?:\.\d+)?|(?:(?:"
     + "|".join(sorted(set(UNITS_WORDS) - {"a", "an", "oh"} | set(TENS_WORDS) | {"hundred"}, key=len, reverse=True))
     + r")(?:[\s-]+(?:"
     + "|".join(sorted(set(UNITS_WORDS) - {"a", "an"} | set(TENS_WORDS) | {"hundred", "and", "point", "half"}, key=len, reverse=True))
@@ -66,21 +70,46 @@ def _words_value(words: list[str]) -> float | None:
 
 
 def parse_number(text: str) -> float | None:
-    """Parse one number from ``text`` ("90", ".25", "ninety", "one eighty", "two and a half").
+    """Parse one number from ``text`` ("90", ".25", "1,000", "ninety", "one eighty",
+    "two and a half").
 
-    Returns None when ``text`` is not a number. Never raises.
+    Returns None when ``text`` is not a number, and for what :func:`number_problem` refuses
+    (negative, not finite, at least :data:`MAX_NUMBER`). Never raises.
     """
     if not isinstance(text, str):
         return None
-    t = text.strip().lower().replace(",", "")
-    if not t:
+    t = text.strip().lower()
+    if not t or number_problem(t) is not None:
         return None
     if _DIGITS.match(t):
         try:
-            return float(t)
+            value = float(t.replace(",", ""))
         except ValueError:
             return None
-    return _words_value([w for w in re.split(r"[\s-]+", t) if w])
+    else:
+        value = _words_value([w for w in re.split(r"[\s-]+", t.replace(",", " ")) if w])
+    if value is None or not math.isfinite(value) or abs(value) >= MAX_NUMBER:
+        return None
+    return value
+
+
+_BAD_NUMBER = (
+    ("a negative number", re.compile(r"(?:^|(?<=\s))(?:-|\u2212|minus\s+)\s*(?:\d|\.\d)")),
+    ("not a finite number", re.compile(r"\b(?:inf(?:inity)?|nan)\b|\d(?:\.\d+)?e[+-]?\d")),
+    ("too large a number", re.compile(r"\d{7,}")),
+)
+
+
+def number_problem(text: object) -> str | None:
+    """Why a number written in ``text`` cannot be used ("a negative number", "not a finite
+    number", "too large a number"), or None when there is no such number. Never raises."""
+    if not isinstance(text, str):
+        return None
+    t = text.lower().replace(",", "")
+    for reason, pattern in _BAD_NUMBER:
+        if pattern.search(t):
+            return reason
+    return None
 
 
 def find_number(text: str) -> tuple[float, int, int] | None:
@@ -95,7 +124,14 @@ def find_number(text: str) -> tuple[float, int, int] | None:
 
 
 def format_number(value: float) -> str:
-    """Shortest faithful rendering: 90.0 -> "90", 0.25 -> "0.25", 1.50 -> "1.5"."""
+    """Shortest faithful rendering: 90.0 -> "90", 0.25 -> "0.25", 1.50 -> "1.5". Never raises:
+    values that are not finite or too large for an exact integer render as ``repr`` would."""
+    try:
+        value = float(value)
+    except (TypeError, ValueError, OverflowError):
+        return str(value)
+    if not math.isfinite(value) or abs(value) >= 1e15:
+        return repr(value)
     if value == int(value):
         return str(int(value))
     return f"{value:.3f}".rstrip("0").rstrip(".")

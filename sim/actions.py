@@ -115,6 +115,8 @@ def execute_goto(env: Env, a: Action) -> Outcome:
 
 def execute_unparsed(env: Env, a: Action) -> Outcome:
     """Text the grammar could not read has no motion."""
+    if a.reason:  # the grammar refused it (a negative or overlong number, a label cut short)
+        return Outcome("unsupported", a.reason)
     return Outcome("unsupported", f"unparsed label text {a.text!r}")
 
 
