@@ -52,6 +52,9 @@ def _register_train(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--data", default="embedded", help="a dataset folder, or 'embedded'")
     p.add_argument("--out", required=True, metavar="DIR", help="model folder to write")
     p.add_argument("--clar-aug", type=float, default=0.55, help="augmentation prob. (0 = off)")
+    p.add_argument("--protocol", choices=("paper", "open-target"), default="paper",
+                   help="slots augmentation appends: paper = the paper's six question types' "
+                   "(default), open-target = also target (our extension)")  # fmt: skip
     p.add_argument("--seed", type=int, default=42)
     p.add_argument("--limit", type=int, default=0, help="use only the first N training rows")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -120,6 +123,7 @@ def _train(args: argparse.Namespace) -> int:
             seed=args.seed,
             settings={"data": str(args.data), "limit": args.limit},
             log=log,
+            protocol=args.protocol,
         )
     except ValueError as exc:  # bad settings from config validation
         raise AskToActError(str(exc)) from None

@@ -61,13 +61,16 @@ def label_vocabulary(rows: Sequence[dict]) -> list[str]:
     return labels
 
 
-def augment_rows(rows: Sequence[dict], prob: float, seed: int) -> list[dict]:
+def augment_rows(
+    rows: Sequence[dict], prob: float, seed: int, slots: Sequence[str] | None = None
+) -> list[dict]:
     """Clarification augmentation (paper IV-C), drawn once per row with its own seed.
 
     Each row independently, with probability ``prob``, gets ``" Clarification: <slot> =
     <value>"`` appended, the slot chosen uniformly among the gold label's attributes (never the
-    full label). Rows whose label has no attribute stay as they are. Returns new row dicts;
-    augmented ones carry ``"clarification": "<slot>=<value>"``.
+    full label) that are in ``slots`` (None: every slot; the paper protocol passes
+    ``PAPER_SLOTS``, so no target is appended). Rows whose label has no such attribute stay as
+    they are. Returns new row dicts; augmented ones carry ``"clarification": "<slot>=<value>"``.
     """
     if not 0.0 <= prob <= 1.0:
         raise ValueError(f"clarification augmentation probability must be in [0, 1], got {prob}")
@@ -75,7 +78,11 @@ def augment_rows(rows: Sequence[dict], prob: float, seed: int) -> list[dict]:
     out = []
     for row in rows:
         draw, pick = rng.random(), rng.random()  # two draws per row, so rows do not interact
-        attrs = sorted(extract_attributes(row["label"]).items())
+        attrs = sorted(
+            (s, v)
+            for s, v in extract_attributes(row["label"]).items()
+            if slots is None or s in slots
+        )
         if draw >= prob or not attrs:
             out.append(dict(row))
             continue

@@ -13,18 +13,26 @@ from collections.abc import Callable
 from pathlib import Path
 
 from asktoact.base import write_json
+from asktoact.grounding.labels import PAPER_SLOTS, SLOTS
 from asktoact.grounding.models import make_model
 from asktoact.grounding.models.base import TextClassifier, augment_rows, evaluate
 
 METRICS = "metrics.json"
+AUG_SLOTS = {"paper": PAPER_SLOTS, "open-target": SLOTS}
+"""Protocol (``asktoact.policy.questions.PROTOCOLS``) -> the slots augmentation may append: the
+same slots that protocol asks openly, so a rerun input looks like a training input."""
 
 
-def prepare_rows(splits: dict[str, list[dict]], clar_aug: float, seed: int) -> dict[str, list]:
-    """Splits ready for training: the train split augmented with probability ``clar_aug``;
-    validation and test rows are never augmented."""
+def prepare_rows(
+    splits: dict[str, list[dict]], clar_aug: float, seed: int, protocol: str = "paper"
+) -> dict[str, list]:
+    """Splits ready for training: the train split augmented with probability ``clar_aug`` over
+    the ``protocol``'s slots; validation and test rows are never augmented."""
+    if protocol not in AUG_SLOTS:
+        raise ValueError(f"unknown protocol {protocol!r}; choose {' or '.join(AUG_SLOTS)}")
     out = dict(splits)
     out["train"] = (
-        augment_rows(splits.get("train", []), clar_aug, seed)
+        augment_rows(splits.get("train", []), clar_aug, seed, AUG_SLOTS[protocol])
         if clar_aug
         else list(splits.get("train", []))
     )
@@ -63,12 +71,14 @@ def train_and_save(
     seed: int,
     settings: dict | None = None,
     log: Callable[[str], None] | None = None,
+    protocol: str = "paper",
 ) -> dict:
-    """Train ``kind`` on ``splits``, save it to ``out`` and write ``metrics.json`` there."""
+    """Train ``kind`` on ``splits``, save it to ``out`` and write ``metrics.json`` there
+    (augmentation over the ``protocol``'s slots)."""
     clf = make_model(kind, config)
     if log is not None and hasattr(clf, "log"):
         clf.log = log
-    rows = prepare_rows(splits, clar_aug, seed)
+    rows = prepare_rows(splits, clar_aug, seed, protocol)
     n_aug = sum(1 for r in rows["train"] if "clarification" in r)
     seconds = fit_timed(clf, rows["train"], rows.get("validation") or None)
     metrics = score_splits(clf, rows)
@@ -82,6 +92,7 @@ def train_and_save(
             "settings": {
                 "model": kind,
                 "clar_aug": clar_aug,
+                "clar_aug_protocol": protocol,
                 "seed": seed,
                 "config": dataclasses.asdict(clf.config),
                 "text_model_source": getattr(clf, "source_", None),
