@@ -84,3 +84,15 @@ def test_noisy_oracle_rates_and_seeding():
     assert {always_wrong.answer(closed, TV, f"e{i}") for i in range(50)} == {"office", NEITHER}
     with pytest.raises(ValueError, match="epsilon"):
         NoisyOracle(epsilon=1.5)
+
+
+def test_paper_protocol_augmentation_never_appends_a_target():
+    from asktoact.grounding.models.training import prepare_rows
+
+    rows = [{"id": f"r{i}", "instruction": "go in there", "label": OFFICE} for i in range(200)]
+    paper = prepare_rows({"train": rows}, 1.0, 3, "paper")["train"]
+    ours = prepare_rows({"train": rows}, 1.0, 3, "open-target")["train"]
+    assert {r["clarification"] for r in paper} <= {"traversal=into", "image=no"}
+    assert any(r["clarification"] == "target=office" for r in ours)
+    with pytest.raises(ValueError, match="protocol"):
+        prepare_rows({"train": rows}, 1.0, 3, "closed")
