@@ -27,6 +27,7 @@ import numpy as np
 from asktoact.base import ArtifactError, write_json
 from asktoact.policy import signals
 from asktoact.policy.ask import ThresholdPolicy, policy_from_dict
+from asktoact.policy.calibration import Calibration
 from asktoact.policy.mechanisms import MECHANISMS, prune, rerun_text
 from asktoact.policy.questions import Question, QuestionTyper
 
@@ -91,6 +92,8 @@ class AskToAct:
     typer: QuestionTyper | None = None  # None means the rules only
     mechanism: str = "prune"  # prune | rerun
     k: int = 5  # candidates kept for pruning and reported as top-k
+    # How the policy reads the probabilities (policy/calibration.py); None: the raw softmax.
+    calibration: Calibration | None = None
 
     def __post_init__(self):
         if self.policy is None:
@@ -110,6 +113,8 @@ class AskToAct:
         p = np.asarray(probs, dtype=np.float64).reshape(-1)
         if p.shape[0] != len(classes):
             raise ValueError(f"{p.shape[0]} probabilities for {len(classes)} classes")
+        if self.calibration is not None:  # temperature scaling keeps the ranking, moves the margin
+            p = self.calibration.apply(p[None, :])[0]
         idx = signals.top_k(p, self.k)
         feats = np.array(
             [[signals.margin(p), signals.entropy(p), signals.instruction_length(instruction)]]
@@ -164,7 +169,8 @@ def save_policy(out_dir: str | Path, agent: AskToAct, extra: dict | None = None)
     """Write ``policy.json``: policy (name, tau, weights), mechanism, k, question map."""
     path = Path(out_dir) / POLICY_FILE
     obj = {"schema": POLICY_SCHEMA, "policy": agent.policy.to_dict(), "mechanism": agent.mechanism,
-           "k": int(agent.k), "question_map": agent.typer.to_dict()}  # fmt: skip
+           "k": int(agent.k), "question_map": agent.typer.to_dict(),
+           "calibration": (agent.calibration or Calibration()).to_dict()}  # fmt: skip
     obj.update(extra or {})
     write_json(path, obj)
     return path
@@ -184,6 +190,7 @@ def load_agent(path: str | Path) -> AskToAct:
     try:
         return AskToAct(policy=policy_from_dict(obj["policy"]),
                         typer=QuestionTyper.from_dict(obj["question_map"]),
-                        mechanism=obj["mechanism"], k=int(obj["k"]))  # fmt: skip
+                        mechanism=obj["mechanism"], k=int(obj["k"]),
+                        calibration=Calibration.from_dict(obj.get("calibration")))  # fmt: skip
     except (KeyError, TypeError, ValueError) as exc:
         raise ArtifactError(f"malformed policy file {path}: {exc}") from None

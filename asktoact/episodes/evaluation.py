@@ -12,12 +12,13 @@ from __future__ import annotations
 
 import json
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from asktoact.base import ArtifactError, write_json
+from asktoact.episodes.distributions import write_distributions
 from asktoact.episodes.record import EPISODES_FILE, EpisodeRecord, write_episodes
 from asktoact.grounding.data import SPLITS, load_splits
 from asktoact.policy import AskToAct, QuestionTyper, ThresholdPolicy, oracle_answer, save_policy
@@ -29,6 +30,7 @@ from asktoact.policy.ask import (
     select_tau,
     sweep,
 )
+from asktoact.policy.calibration import CALIBRATIONS, Calibration, gold_index
 from asktoact.policy.mechanisms import MECHANISMS
 from asktoact.policy.metrics import ambiguity_at_k, detection_scores, summarize
 from asktoact.policy.report import write_fig2, write_tables
@@ -54,8 +56,13 @@ class EvalConfig:
     min_pair_count: int = 2  # a (top-1, top-2) pair needs this many validation rows to be mined
     folds: int = 5  # cross-validation folds for the learned policy's threshold selection
     seed: int = 42
+    calibration: str = "raw"  # raw | temperature (fitted on validation NLL): what the policy reads
 
     def __post_init__(self):
+        if self.calibration not in CALIBRATIONS:
+            raise ArtifactError(
+                f"unknown calibration {self.calibration!r}; choose {' or '.join(CALIBRATIONS)}"
+            )
         if self.mechanism not in MECHANISMS:
             raise ArtifactError(
                 f"unknown mechanism {self.mechanism!r}; choose {' or '.join(MECHANISMS)}"
@@ -280,6 +287,12 @@ def evaluate(cfg: EvalConfig, out_dir: str | Path, *, log=print) -> dict:
     typer = _typer(cfg, val, classes, info)
     probe = AskToAct(policy=ThresholdPolicy(tau=0.0), typer=typer, mechanism=cfg.mechanism, k=cfg.k)
     now, if_asked = counterfactual(probe, model, val, classes)
+    write_distributions(out, model, classes, {"validation": (val, (now, if_asked)),
+                        "test": (test, counterfactual(probe, model, test, classes))}, cfg.mechanism)  # fmt: skip
+    calib = Calibration.fit(cfg.calibration, val.probs, gold_index(val.golds, classes))
+    # The ranking (top-k, question, pruning) is the same under temperature scaling; the policy
+    # reads the calibrated probabilities, and the saved agent applies the same scaling itself.
+    val, test = Scored(val.rows, calib.apply(val.probs)), Scored(test.rows, calib.apply(test.probs))
     policy, points, best = fit_policy(cfg, val, now, if_asked)
     agent = AskToAct(policy=policy, typer=typer, mechanism=cfg.mechanism, k=cfg.k)
     episodes = run_episodes(agent, model, test, classes)
@@ -288,6 +301,7 @@ def evaluate(cfg: EvalConfig, out_dir: str | Path, *, log=print) -> dict:
     metrics.update({
         "tau": best["tau"], "policy": cfg.policy, "mechanism": cfg.mechanism, "lambda": cfg.lam,
         "k": cfg.k, "model": str(cfg.model), "data": str(cfg.data), "split": cfg.split,
+        "calibration": calib.to_dict(),
         "validation": {"n": len(val.rows), "selected": best, "always_act_accuracy": float(now.mean()),
                        "ask_all_accuracy": float(if_asked.mean()),
                        "ask_helps_rate": float(ask_helps(now, if_asked).mean())},
@@ -297,7 +311,8 @@ def evaluate(cfg: EvalConfig, out_dir: str | Path, *, log=print) -> dict:
     })  # fmt: skip
     write_episodes(out / EPISODES_FILE, episodes)
     write_json(out / METRICS_FILE, metrics)
-    save_policy(out, agent, {"model": str(cfg.model), "lambda": cfg.lam, "selected": best})
+    save_policy(out, replace(agent, calibration=calib),
+                {"model": str(cfg.model), "lambda": cfg.lam, "selected": best})  # fmt: skip
     write_tables(out / "tables.md", [metrics])
     write_fig2(out / "fig2.png", [metrics])
     return metrics
