@@ -24,8 +24,11 @@ from pathlib import Path
 from asktoact.base import CorpusError
 from asktoact.grounding.labels import parse_label
 
+SCOUT_ROOT_ENV = "SCOUT_ROOT"  # the environment variable that names the corpus root
 DIALOGUE_DIR = Path("data/dialogue-structure/tab-delimited")
 ISCOUT_DIR = Path("data/iSCOUT/tab-delimited")
+DIALOGUE_SUFFIX = "_dialogue-structure.txt"
+ISCOUT_SUFFIX = "_iscout.txt"
 GROUP_KEYS = ("file_name", "trial", "commander")
 SPLIT_FRACTIONS = (0.8, 0.1, 0.1)
 CHAIN_RELATIONS = ("continue", "clar-repair", "clar-repeat")
@@ -242,28 +245,42 @@ def trial_rows(
     return rows
 
 
-def _corpus_files(scout_root: str | Path | None) -> list[tuple[str, Path, Path]]:
-    """(trial, dialogue file, iSCOUT file) for every trial; CorpusError when the root is bad."""
+def corpus_root(scout_root: str | Path | None) -> Path:
+    """The corpus root as a path; CorpusError when none is given or it is not the corpus."""
     if scout_root is None or not str(scout_root).strip():
-        raise CorpusError("no SCOUT corpus given: pass --scout-root PATH or set SCOUT_ROOT")
+        raise CorpusError(f"no SCOUT corpus given: pass --scout-root PATH or set {SCOUT_ROOT_ENV}")
     root = Path(scout_root).expanduser()
-    ddir = root / DIALOGUE_DIR
-    if not ddir.is_dir():
+    if not (root / DIALOGUE_DIR).is_dir():
         raise CorpusError(
             f"{root} does not look like the SCOUT corpus: {DIALOGUE_DIR} is missing "
             "(get it with `ask-to-act data fetch-scout --dest DIR`)"
         )
+    return root
+
+
+def trial_files(scout_root: str | Path, trial: str) -> tuple[Path, Path]:
+    """(dialogue-structure file, iSCOUT file) of one trial: the one place the layout is coded.
+    The iSCOUT file may be absent (a trial without images)."""
+    root = Path(scout_root).expanduser()
+    return (root / DIALOGUE_DIR / f"{trial}{DIALOGUE_SUFFIX}",
+            root / ISCOUT_DIR / f"{trial}{ISCOUT_SUFFIX}")  # fmt: skip
+
+
+def list_trials(scout_root: str | Path | None) -> list[str]:
+    """Trial names of the corpus, sorted; CorpusError when the root is bad or has none."""
+    ddir = corpus_root(scout_root) / DIALOGUE_DIR
     try:
-        files = sorted(ddir.glob("*_dialogue-structure.txt"))
+        files = sorted(ddir.glob(f"*{DIALOGUE_SUFFIX}"))
     except OSError as exc:
         raise CorpusError(f"cannot read {ddir}: {exc}") from None
     if not files:
-        raise CorpusError(f"no *_dialogue-structure.txt files under {ddir}")
-    out = []
-    for f in files:
-        trial = f.name[: -len("_dialogue-structure.txt")]
-        out.append((trial, f, root / ISCOUT_DIR / f"{trial}_iscout.txt"))
-    return out
+        raise CorpusError(f"no *{DIALOGUE_SUFFIX} files under {ddir}")
+    return [f.name[: -len(DIALOGUE_SUFFIX)] for f in files]
+
+
+def _corpus_files(scout_root: str | Path | None) -> list[tuple[str, Path, Path]]:
+    """(trial, dialogue file, iSCOUT file) for every trial; CorpusError when the root is bad."""
+    return [(trial, *trial_files(scout_root, trial)) for trial in list_trials(scout_root)]
 
 
 def read_corpus(scout_root: str | Path, *, progress: bool = True) -> tuple[list[dict], Counter]:

@@ -16,12 +16,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from asktoact.base import AskToActError
+from asktoact.cli.options import SCOUT_ROOT_HELP, scout_root_of
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``ask-to-act bench exec``."""
-    parser.add_argument("--scout-root", default=None, help="corpus root (default: $SCOUT_ROOT)")
+    parser.add_argument("--scout-root", default=None, help=SCOUT_ROOT_HELP)
     parser.add_argument("--episodes", type=Path, help="episodes.jsonl to execution-evaluate")
     parser.add_argument("--workers", type=int, default=2, help="parallel processes (default 2)")
     parser.add_argument("--size", type=int, default=224, help="frame size (default 224)")
@@ -32,11 +32,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run both measurements and print them."""
-    from asktoact.episodes.reenact import ReenactConfig, list_trials, reenact_all
+    from asktoact.episodes.reenact import ReenactConfig, reenact_all
+    from asktoact.grounding.scout import list_trials
 
-    root = args.scout_root or os.environ.get("SCOUT_ROOT")
-    if not root:
-        raise AskToActError("no SCOUT corpus given: pass --scout-root PATH or set SCOUT_ROOT")
+    root = scout_root_of(args)
     trials = list_trials(root)
     if args.trials is not None:
         trials = trials[: max(1, args.trials)]

@@ -1,8 +1,11 @@
 """The ``ask-to-act`` command line: one registry of subcommand modules, each owning its parsing.
 
-Every subcommand module exposes ``register(subparsers)``; it adds its parser and sets
-``func`` to a callable taking the parsed namespace and returning an exit code. Command-line
-parsing lives only in these ``cmd_*`` modules; the library packages never read ``sys.argv``.
+Every command module exposes ``register(subparsers)``; it adds its own top-level command (and
+that command's sub-commands, never another module's) and sets ``func`` to a callable taking the
+parsed namespace and returning an exit code. To add a command: write ``asktoact/cli/<name>.py``
+and add one line to :data:`COMMAND_MODULES`. Every parser is a
+:class:`~asktoact.cli.options.CommandParser` (no option abbreviations, defaults in help).
+Command-line parsing lives only in these modules; the library packages never read ``sys.argv``.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ import os
 import sys
 
 from asktoact.base import AskToActError
+from asktoact.cli.options import CommandParser
 
 # One explicit registry of subcommand modules, in the order they appear in --help.
 COMMAND_MODULES: tuple[str, ...] = (
@@ -38,11 +42,11 @@ def _quiet_environment() -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """Build the top-level parser from the registered subcommand modules."""
-    parser = argparse.ArgumentParser(
+    parser = CommandParser(
         prog="ask-to-act",
         description="Ask-to-Act: act now or ask one clarification question, then act.",
     )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=CommandParser)
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)
     return parser

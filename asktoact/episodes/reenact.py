@@ -23,6 +23,7 @@ from pathlib import Path
 from asktoact.base import CorpusError
 from asktoact.grounding.frames import frame_relpath
 from asktoact.grounding.labels import parse_label
+from asktoact.grounding.scout import list_trials
 from asktoact.sim import constants as C
 from asktoact.sim.config import SimConfig
 from asktoact.sim.env import Env, make_env
@@ -55,17 +56,6 @@ def action_kind(label: str) -> str:
     return actions[0].kind if len(actions) == 1 else "compound"
 
 
-def list_trials(scout_root: str | Path) -> list[str]:
-    """Trial names of the corpus, sorted."""
-    from asktoact.grounding.scout import DIALOGUE_DIR
-
-    ddir = Path(scout_root).expanduser() / DIALOGUE_DIR
-    if not ddir.is_dir():
-        raise CorpusError(f"{scout_root} does not look like the SCOUT corpus: no {DIALOGUE_DIR}")
-    suffix = "_dialogue-structure.txt"
-    return sorted(f.name[: -len(suffix)] for f in ddir.glob(f"*{suffix}"))
-
-
 class _EveryUtterance(dict):
     """iSCOUT frames where an utterance without an image gets a marker instead of None."""
 
@@ -75,14 +65,12 @@ class _EveryUtterance(dict):
 
 def trial_steps(scout_root: str | Path, trial: str) -> list[dict]:
     """The trial's translations in corpus order; dataset rows have ``in_dataset`` True."""
-    from asktoact.grounding.scout import DIALOGUE_DIR, ISCOUT_DIR, read_dialogue, read_frames
+    from asktoact.grounding.scout import read_dialogue, read_frames, trial_files
     from asktoact.grounding.scout import trial_rows as scout_trial_rows
 
-    root = Path(scout_root).expanduser()
-    dfile = root / DIALOGUE_DIR / f"{trial}_dialogue-structure.txt"
+    dfile, ifile = trial_files(scout_root, trial)
     if not dfile.is_file():
-        raise CorpusError(f"no trial {trial!r} under {root} (no {dfile.name})")
-    ifile = root / ISCOUT_DIR / f"{trial}_iscout.txt"
+        raise CorpusError(f"no trial {trial!r} under {scout_root} (no {dfile.name})")
     frames = _EveryUtterance(read_frames(ifile) if ifile.is_file() else {})
     rows = scout_trial_rows(trial, read_dialogue(dfile, Counter()), frames, Counter())
     for row in rows:

@@ -1,0 +1,130 @@
+"""How every ``ask-to-act`` parser behaves, and options generated from config dataclasses.
+
+- :class:`CommandParser` is the class of every parser and sub-parser: no prefix matching of
+  options (``--interactiv`` is an error, not ``--interactive``), and every default shown in
+  ``--help`` (:class:`DefaultsHelpFormatter`).
+- :func:`add_config_options` adds one option per field of a config dataclass, with the field's
+  own default, so a default lives once, in its dataclass; :func:`config_kwargs` reads the given
+  ones back. Choices come from the registries at the call site (``choices=tuple(REGISTRY)``).
+
+The words mean one thing in every command (README, "Command line"): ``--out DIR`` is always a
+folder; a single file is named by its kind (``--record FILE.rrd``, ``--screenshot FILE.png``,
+``--png FILE.png``); ``--episodes`` is a file (or folder) of episode records; ``--limit N`` takes
+the first N rows; ``--quiet`` turns off progress bars and notes on stderr; ``--json`` prints
+the result as JSON. The result goes to stdout, progress and notes to stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+from collections.abc import Callable, Mapping
+from typing import Any
+
+SCOUT_ROOT_HELP = "SCOUT corpus root (default: $SCOUT_ROOT)"
+
+
+def _unshown(default: Any) -> bool:
+    """Defaults help does not print: unset (None), an off flag (False), suppressed."""
+    return default is None or default is False or default is argparse.SUPPRESS
+
+
+class DefaultsHelpFormatter(argparse.HelpFormatter):
+    """Appends ``(default: X)`` to an option's help unless the help already names its default;
+    flags (False), unset values (None) and suppressed defaults are not shown."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if "default" in text.lower() or _unshown(default):
+            return text
+        if isinstance(default, (list, tuple)) and not default:
+            return text
+        if not action.option_strings and action.nargs not in ("?", "*"):
+            return text
+        return f"{text} (default: %(default)s)".strip()
+
+
+class CommandParser(argparse.ArgumentParser):
+    """The parser of every command: no abbreviations, defaults in help, options of a
+    sub-parser's sub-parsers built with this class too."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs["allow_abbrev"] = False
+        kwargs.setdefault("formatter_class", DefaultsHelpFormatter)
+        super().__init__(*args, **kwargs)
+
+    def add_argument(self, *args, **kwargs) -> argparse.Action:
+        """As argparse's, plus: an option with a default and no help still shows the default."""
+        action = super().add_argument(*args, **kwargs)
+        if action.help is None and not _unshown(action.default):
+            action.help = ""
+        if action.help == "":
+            action.help = "default: %(default)s"
+        return action
+
+
+def _cast(field: dataclasses.Field, default: Any) -> Callable[[str], Any] | None:
+    kinds = {int: int, float: float, str: str}
+    if type(default) in kinds:
+        return kinds[type(default)]
+    text = str(field.type)
+    for name, cast in (("float", float), ("int", int), ("str", str)):
+        if text.startswith(name):
+            return cast
+    return None
+
+
+def add_config_options(
+    parser: argparse.ArgumentParser | argparse._ArgumentGroup,
+    cls: type,
+    names: Mapping[str, str],
+    *,
+    types: Mapping[str, Callable[[str], Any]] | None = None,
+    flags: Mapping[str, str] | None = None,
+    keep_unset: bool = False,
+) -> None:
+    """One option per field in ``names`` (field -> help text) of the dataclass ``cls``.
+
+    The option is ``--field-name`` (or ``flags[field]``), its default the field's default and
+    its type ``types[field]`` or the default's type; a bool field with a False default is a
+    flag. With ``keep_unset`` the parsed default is None (so only options given on the command
+    line reach :func:`config_kwargs`) while help still shows the dataclass default.
+    """
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    for name, text in names.items():
+        f = fields[name]
+        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        flag = (flags or {}).get(name, "--" + name.replace("_", "-"))
+        shown = f"{text} (default: {default if default not in ('', None) else 'none'})"
+        kw: dict[str, Any] = {"dest": name, "help": shown.replace("%", "%%")}
+        if isinstance(default, bool):
+            kw["action"] = "store_true" if not default else argparse.BooleanOptionalAction
+        else:
+            cast = (types or {}).get(name) or _cast(f, default)
+            if cast is not None:
+                kw["type"] = cast
+        kw["default"] = None if keep_unset else default
+        if isinstance(default, bool) and not keep_unset:
+            kw["default"] = default
+        parser.add_argument(flag, **kw)
+
+
+def config_kwargs(args: argparse.Namespace, names) -> dict[str, Any]:
+    """The options of ``names`` that were given (not None), as config keyword arguments."""
+    return {n: getattr(args, n) for n in names if getattr(args, n, None) is not None}
+
+
+def scout_root_of(args: argparse.Namespace) -> str:
+    """--scout-root, else $SCOUT_ROOT, else an error that names both."""
+    from asktoact.base import CorpusError
+    from asktoact.grounding.scout import SCOUT_ROOT_ENV
+
+    root = getattr(args, "scout_root", None) or os.environ.get(SCOUT_ROOT_ENV)
+    if not root:
+        raise CorpusError(
+            f"no SCOUT corpus given: pass --scout-root PATH or set {SCOUT_ROOT_ENV} "
+            "(get the corpus with `ask-to-act data fetch-scout --dest DIR`)"
+        )
+    return root
