@@ -1,6 +1,11 @@
-"""``ask-to-act data build | fetch-scout``: SCOUT++-style splits from the corpus or the
-embedded generator, and the public corpus itself (``data frames`` is added by
-:mod:`asktoact.cli.frames`)."""
+"""``ask-to-act data build | fetch-scout | frames``: SCOUT++-style splits from the corpus or the
+embedded generator, the public corpus itself, and the command-time frames of every row.
+
+``data frames`` re-enacts every SCOUT trial and writes ``DIR/<trial>/<utterance id>.png``,
+``DIR/index.jsonl`` (command-time pose, gold-label execution status per row) and
+``DIR/summary.json`` (share of rows whose gold label executes ok, per action kind); see
+:mod:`asktoact.grounding.frames`.
+"""
 
 from __future__ import annotations
 
@@ -8,10 +13,11 @@ import argparse
 import os
 import sys
 
-from asktoact.cli.frames import register_data as register_frames
+from asktoact.base import AskToActError
+from asktoact.cli.args import check_output, positive_int, seed_int
+from asktoact.cli.options import SCOUT_ROOT_HELP, scout_root_of
 from asktoact.grounding.data import write_splits
-
-SCOUT_ROOT_ENV = "SCOUT_ROOT"
+from asktoact.grounding.scout import SCOUT_ROOT_ENV
 
 
 def register(subparsers) -> None:
@@ -36,7 +42,7 @@ def register(subparsers) -> None:
         default="file_name",
         help="split grouping: file_name is the paper's protocol; trial/commander are stricter",
     )
-    build.add_argument("--seed", type=int, default=42, help="split seed (default 42)")
+    build.add_argument("--seed", type=seed_int, default=42, help="split seed (default 42)")
     build.add_argument("--embedded", action="store_true", help="ignore any corpus; embedded data")
     build.add_argument("--no-progress", action="store_true", help="no progress bar")
     build.set_defaults(func=run_build)
@@ -46,11 +52,32 @@ def register(subparsers) -> None:
     fetch.add_argument("--images", action="store_true", help="also pull the Git LFS images")
     fetch.set_defaults(func=run_fetch)
 
-    register_frames(sub)  # `data frames`, owned by the re-enactment code
+    _register_frames(sub)
+
+
+def _register_frames(sub: argparse._SubParsersAction) -> None:
+    """Add ``data frames``."""
+    p = sub.add_parser(
+        "frames",
+        help="re-enact all trials in MuJoCo: one command-time PNG per row and an index",
+        description="Execute every trial's gold labels in corpus order and render each row's "
+        "command-time front frame (for rows whose real iSCOUT image is absent).",
+    )
+    p.add_argument("--scout-root", default=None, help=SCOUT_ROOT_HELP)
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument(
+        "--size", type=positive_int, default=224, help="square frame size in px (default 224)"
+    )
+    p.add_argument("--workers", type=positive_int, default=2, help="parallel processes (default 2)")
+    p.add_argument("--trials", nargs="*", default=None, help="only these trials (default: all)")
+    p.add_argument("--no-frames", action="store_true", help="poses and statuses only, no PNGs")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=run_frames)
 
 
 def run_build(args: argparse.Namespace) -> int:
     """Build and write the splits, then print the Table I summary."""
+    check_output(args.out, folder=True)
     root = None if args.embedded else (args.scout_root or os.environ.get(SCOUT_ROOT_ENV) or None)
     if root is None:
         from asktoact.grounding.embedded import build_embedded, embedded_stats
@@ -78,4 +105,24 @@ def run_fetch(args: argparse.Namespace) -> int:
 
     path = fetch_scout(args.dest, images=args.images)
     print(f"SCOUT corpus in {path}; next: ask-to-act data build --scout-root {path} --out DIR")
+    return 0
+
+
+def run_frames(args: argparse.Namespace) -> int:
+    """Re-enact the trials and print the summary."""
+    from asktoact.episodes.reenact import ReenactConfig, format_summary, reenact_all
+
+    if args.workers < 1:
+        raise AskToActError("--workers must be at least 1")
+    check_output(args.out, folder=True)
+    try:
+        config = ReenactConfig(size=args.size, frames=not args.no_frames)
+    except ValueError as exc:
+        raise AskToActError(str(exc)) from None
+    summary = reenact_all(
+        scout_root_of(args), args.out, config, trials=args.trials or None,
+        workers=args.workers, progress=not args.no_progress,
+    )  # fmt: skip
+    print(format_summary(summary))
+    print(f"wrote {summary['frames']} frames, index.jsonl and summary.json to {args.out}")
     return 0

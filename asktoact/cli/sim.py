@@ -1,4 +1,5 @@
-"""``ask-to-act sim``: run labels in a simulated world, list worlds, render a camera to PNG.
+"""``ask-to-act sim``: run labels in a simulated world, list worlds, render a camera to PNG,
+re-enact one SCOUT trial.
 
 ``sim run --world main --start "shoe start room" --label "turn left 90 degrees" --json`` prints
 the execution result (status, start_pose, end_pose, sim_seconds, wall_seconds, one entry per
@@ -12,6 +13,8 @@ import json
 from pathlib import Path
 
 from asktoact.base import AskToActError
+from asktoact.cli.args import check_output, positive_int, seed_int
+from asktoact.cli.options import SCOUT_ROOT_HELP, scout_root_of
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -40,18 +43,32 @@ def register(sub: argparse._SubParsersAction) -> None:
     render.add_argument("--out", type=Path, required=True, help="PNG file to write")
     render.set_defaults(func=_render)
 
-    from asktoact.cli.eval_exec import register_sim  # `sim reenact` (grounded execution, issue 6)
+    _register_reenact(cmds)
 
-    register_sim(cmds)
+
+def _register_reenact(cmds: argparse._SubParsersAction) -> None:
+    """Add ``sim reenact``."""
+    p = cmds.add_parser(
+        "reenact",
+        help="execute one SCOUT trial's gold labels in order; command-time pose and frame per row",
+    )
+    p.add_argument("--scout-root", default=None, help=SCOUT_ROOT_HELP)
+    p.add_argument("--trial", required=True, help="trial name, e.g. p2.05_main1")
+    p.add_argument("--out", type=Path, help="write PNGs, index.jsonl and summary.json here")
+    p.add_argument(
+        "--size", type=positive_int, default=224, help="square frame size in px (default 224)"
+    )
+    p.add_argument("--json", action="store_true", help="print the records as JSON lines")
+    p.set_defaults(func=run_reenact)
 
 
 def _add_world_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--world", default="main", help="registered world name or a spec .toml path")
     p.add_argument("--start", help="start place or room (default: the world's default start)")
     p.add_argument("--pose", help="start pose 'x,y,yaw_deg' in metres and degrees")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--width", type=int, default=320)
-    p.add_argument("--height", type=int, default=240)
+    p.add_argument("--seed", type=seed_int, default=0)
+    p.add_argument("--width", type=positive_int, default=320)
+    p.add_argument("--height", type=positive_int, default=240)
 
 
 def _reset_options(args: argparse.Namespace) -> dict:
@@ -88,6 +105,7 @@ def write_png(path: Path, frame) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    check_output(args.save_frames, folder=True, option="--save-frames")
     env = _make(args, final_frame=bool(args.final_frame or args.save_frames))
     try:
         results = [env.execute(label) for label in args.label]
@@ -151,6 +169,7 @@ def _worlds(args: argparse.Namespace) -> int:
 
 
 def _render(args: argparse.Namespace) -> int:
+    check_output(args.out, suffix=".png")
     env = _make(args)
     try:
         frame = env.render(args.camera)
@@ -158,4 +177,35 @@ def _render(args: argparse.Namespace) -> int:
         env.close()
     write_png(args.out, frame)
     print(f"wrote {args.out} ({frame.shape[1]}x{frame.shape[0]}, camera {args.camera})")
+    return 0
+
+
+def run_reenact(args: argparse.Namespace) -> int:
+    """Re-enact one trial and print one line per row and the summary."""
+    from asktoact.base import write_json, write_jsonl
+    from asktoact.episodes.reenact import ReenactConfig, format_summary, reenact_trial, summarize
+    from asktoact.grounding.frames import INDEX_FILE, SUMMARY_FILE
+
+    check_output(args.out, folder=True)
+    try:
+        config = ReenactConfig(size=args.size)
+    except ValueError as exc:
+        raise AskToActError(str(exc)) from None
+    records = reenact_trial(scout_root_of(args), args.trial, config, args.out)
+    summary = summarize(records)
+    if args.out is not None:
+        write_jsonl(args.out / INDEX_FILE, records)
+        write_json(args.out / SUMMARY_FILE, summary)
+    for r in records:
+        if args.json:
+            print(json.dumps(r))
+            continue
+        p = r["pose"]
+        why = f"  ({r['reason']})" if r["status"] != "ok" else ""
+        print(f"{r['id']:<22} ({p['x']:6.2f}, {p['y']:6.2f}, {p['yaw_deg']:7.1f}) "
+              f"{r['status']:<11} {r['label']}{why}")  # fmt: skip
+    if not args.json:
+        print(format_summary(summary))
+        if args.out is not None:
+            print(f"wrote {sum(1 for r in records if r['frame'])} frames and index to {args.out}")
     return 0

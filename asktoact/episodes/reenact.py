@@ -15,6 +15,7 @@ follow what the real robot did, but they get no record.
 
 from __future__ import annotations
 
+import json
 import time
 from collections import Counter
 from dataclasses import dataclass
@@ -213,3 +214,18 @@ def reenact_all(
     )  # fmt: skip
     write_json(out / SUMMARY_FILE, summary)
     return summary
+
+
+def format_summary(summary: dict) -> str:
+    """The gold-label execution table: rows and ok share per action kind."""
+    lines = [f"{'kind':<10} {'rows':>6} {'ok':>7}  statuses"]
+    for kind, s in summary["by_kind"].items():
+        lines.append(
+            f"{kind:<10} {s['rows']:>6} {100 * s['ok_share']:>6.1f}%  {json.dumps(s['statuses'])}"
+        )
+    lines.append(f"{'all':<10} {summary['rows']:>6} {100 * summary['ok_share']:>6.1f}%  "
+                 f"{json.dumps(summary['statuses'])}")  # fmt: skip
+    if "wall_seconds" in summary:
+        lines.append(f"{summary['trials']} trials in {summary['wall_seconds']:.1f} s wall "
+                     f"({summary.get('workers', 1)} workers)")  # fmt: skip
+    return "\n".join(lines)
