@@ -11,20 +11,55 @@ import re
 from collections.abc import Callable
 
 from asktoact.grounding.labels import (
-    _UNIT,
     COMPASS,
     SLOTS,
-    _unit,
     _unit_word,
     normalize_place,
     normalize_text,
 )
-from asktoact.grounding.numbers import find_number, format_number
+from asktoact.grounding.numbers import (
+    NUMBER_WORD_PATTERN,
+    find_number,
+    format_number,
+    number_problem,
+    parse_number,
+)
 
 DIRECTION_WORDS = {
     "left": "left", "right": "right", "forward": "forward", "forwards": "forward",
     "ahead": "forward", "back": "back", "backward": "back", "backwards": "back",
+    "counterclockwise": "left", "anticlockwise": "left", "clockwise": "right",
 }  # fmt: skip
+LENGTH_UNITS = {
+    "mm": ("meters", 0.001), "millimeter": ("meters", 0.001), "millimeters": ("meters", 0.001),
+    "millimetre": ("meters", 0.001), "millimetres": ("meters", 0.001),
+    "cm": ("meters", 0.01), "centimeter": ("meters", 0.01), "centimeters": ("meters", 0.01),
+    "centimetre": ("meters", 0.01), "centimetres": ("meters", 0.01),
+    "m": ("meters", 1.0), "meter": ("meters", 1.0), "meters": ("meters", 1.0),
+    "metre": ("meters", 1.0), "metres": ("meters", 1.0),
+    "in": ("inches", 1.0), "inch": ("inches", 1.0), "inches": ("inches", 1.0),
+    '"': ("inches", 1.0), "ft": ("feet", 1.0), "foot": ("feet", 1.0), "feet": ("feet", 1.0),
+    "'": ("feet", 1.0), "yd": ("feet", 3.0), "yds": ("feet", 3.0), "yard": ("feet", 3.0),
+    "yards": ("feet", 3.0),
+}  # fmt: skip
+"""Spoken length unit -> (the grammar's unit, factor): centimetres and millimetres become
+meters, yards feet, so every distance renders in the label grammar's three units."""
+_LENGTH = "(?:" + "|".join(sorted(map(re.escape, LENGTH_UNITS), key=len, reverse=True)) + ")"
+_TURN_UNIT = r"(?:degrees?|deg|°)"
+_AMOUNTS = (  # spoken amounts -> digits, before numbers are read ("half a meter" -> "0.5 meter")
+    (re.compile(rf"\b(?:an?|one)\s+({_LENGTH}|turn)\s+and\s+a\s+half\b"), r"1.5 \1"),
+    (re.compile(r"\bhalf\s+(?:of\s+)?an?\b"), "0.5"),
+    (re.compile(r"\bthree\s+quarters?\s+(?:of\s+)?(?:an?\s+)?"), "0.75 "),
+    (re.compile(r"\b(?:a|one)\s+quarter\s+(?:of\s+)?(?:an?\s+)?"), "0.25 "),
+    (re.compile(r"\b(?:a|one)\s+half\s+(?:of\s+)?(?:an?\s+)?"), "0.5 "),
+    (re.compile(rf"\b(?:an?)\s+({_LENGTH}|turn)\b"), r"1 \1"),
+)
+_WHOLE_TURN = re.compile(
+    r"\b(?:all the way (?:a)?round|full (?:circle|turn|rotation|spin)|complete (?:circle|turn)"
+    r"|(?:a )?(?:whole|full) 360)\b"
+)
+_HALF_TURN = re.compile(r"\b(?:half (?:turn|circle)|about face|(?:turn )?(?:a)?round|other way)\b")
+_RIGHT_ANGLE = re.compile(r"\b(?:a )?right angle\b")
 TRAVERSAL_ANSWERS = (
     ("through", r"\b(?:through|thru|past|across)\b"),
     ("into", r"\b(?:into|inside|in to|go in|enter)\b"),
@@ -39,7 +74,7 @@ def _direction(t: str) -> str | None:
     squashed = t.replace(" ", "").replace("-", "")
     if squashed in COMPASS and (len(squashed) > 1):  # "north east", "ne"
         return COMPASS[squashed]
-    for word in re.split(r"\s+", t):
+    for word in re.split(r"[^\w']+", t):
         if word in DIRECTION_WORDS:
             return DIRECTION_WORDS[word]
         if word in COMPASS and (len(word) > 2 or word in ("ne", "nw", "se", "sw")):
@@ -47,18 +82,69 @@ def _direction(t: str) -> str | None:
     return None
 
 
-def _angle(t: str) -> str | None:
+def spoken_amounts(t: str) -> str:
+    """``t`` with spoken amounts as digits: "half a meter" -> "0.5 meter", "a foot and a half"
+    -> "1.5 foot", "a quarter turn" -> "0.25 turn"; "two and a half" stays for the number
+    reader."""
+    t = re.sub(rf"\b({NUMBER_WORD_PATTERN})()\s+and\s+a\s+half\b", _plus_half, t)
+    for pattern, repl in _AMOUNTS:
+        t = pattern.sub(repl, t)
+    return re.sub(rf"\b({NUMBER_WORD_PATTERN})\s+({_LENGTH}|turns?)\s+and\s+a\s+half\b",
+                  _plus_half, t)  # fmt: skip
+
+
+def _plus_half(m: re.Match) -> str:
+    value = parse_number(m.group(1))
+    if value is None:
+        return m.group(0)
+    return f"{format_number(value + 0.5)} {m.group(2)}".rstrip()
+
+
+def angle_value(t: str, *, bare: bool = True) -> str | None:
+    """The angle a reply names ("20 degrees", "a quarter turn", "all the way around"); a number
+    without a unit counts only with ``bare`` (the question asked for an angle)."""
+    if number_problem(t) is not None:
+        return None
+    t = spoken_amounts(t)
+    if _WHOLE_TURN.search(t):
+        return "360 degrees"
+    if m := re.search(rf"\b({NUMBER_WORD_PATTERN})\s*turns?\b", t):
+        turns = parse_number(m.group(1))
+        return None if turns is None else f"{format_number(turns * 360)} degrees"
+    if _RIGHT_ANGLE.search(t):
+        return "90 degrees"
     found = find_number(t)
-    return None if found is None else f"{format_number(found[0])} degrees"
+    if found is not None and (bare or re.match(rf"^\s*{_TURN_UNIT}", t[found[2] :])):
+        return f"{format_number(found[0])} degrees"
+    return "180 degrees" if found is None and _HALF_TURN.search(t) else None
+
+
+def _angle(t: str) -> str | None:
+    return angle_value(t)
+
+
+def distance_value(t: str, *, bare: bool = True) -> str | None:
+    """The distance a reply names, in the grammar's units ("50 cm" -> "0.5 meters", "a yard"
+    -> "3 feet", "half a meter" -> "0.5 meters"); a number without a unit means feet (SCOUT's
+    habit) and counts only with ``bare``."""
+    if number_problem(t) is not None:  # "-5 feet": refused, never read as 5 feet
+        return None
+    t = spoken_amounts(t)
+    for m in re.finditer(r"\b" + NUMBER_WORD_PATTERN + r"(?=\W|$)", t):
+        value = parse_number(m.group(0))
+        if value is None:
+            continue
+        u = re.match(rf"^\s*({_LENGTH})(?=\W|$)", t[m.end() :])
+        if u is None and not bare:
+            continue
+        unit, factor = LENGTH_UNITS[u.group(1)] if u else ("feet", 1.0)
+        value = round(value * factor, 6)
+        return f"{format_number(value)} {_unit_word(value, unit)}"
+    return None
 
 
 def _distance(t: str) -> str | None:
-    found = find_number(t)
-    if found is None:
-        return None
-    value = found[0]
-    unit = _unit(m.group(1)) if (m := re.search(_UNIT, t[found[2] :])) else "feet"
-    return f"{format_number(value)} {_unit_word(value, unit)}"
+    return distance_value(t)
 
 
 def _traversal(t: str) -> str | None:
@@ -73,8 +159,14 @@ def _yes_no(t: str) -> str | None:
     return "no" if re.search(_NO, t) else None
 
 
+_PRONOUNS = {"it", "there", "that", "this", "that one", "this one", "here", "them", "one"}
+
+
 def _target(t: str) -> str | None:
-    return normalize_place(re.sub(r"^(?:to|into|through|the)\s+", "", t)) or None
+    t = re.sub(r"^(?:go|move|head|drive)\s+", "", t)
+    t = re.sub(r"^(?:(?:in\s*)?to|into|through|thru|toward?s?|up to|at)\s+", "", t)
+    place = normalize_place(t)
+    return None if not place or place in _PRONOUNS else place
 
 
 ANSWER_RULES: dict[str, Callable[[str], str | None]] = {

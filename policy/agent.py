@@ -25,9 +25,11 @@ from pathlib import Path
 import numpy as np
 
 from asktoact.base import ArtifactError, write_json
+from asktoact.grounding.replies import stated_slots
 from asktoact.policy import signals
 from asktoact.policy.ask import ThresholdPolicy, policy_from_dict
 from asktoact.policy.calibration import Calibration
+from asktoact.policy.fill import constrain, fill_resolve, question_avoiding
 from asktoact.policy.mechanisms import MECHANISMS, prune, rerun_text
 from asktoact.policy.questions import Question, QuestionTyper
 
@@ -50,6 +52,7 @@ class Decision:
     top_probs: tuple[float, ...]
     question: Question | None  # None when the agent acts at once
     classes: tuple[str, ...] = field(default=(), repr=False, compare=False)  # the label vocabulary
+    stated: dict = field(default_factory=dict, compare=False)  # fill: slot values the command gave
 
     def to_dict(self) -> dict:
         """JSON-ready form (for logs and recordings)."""
@@ -90,7 +93,7 @@ class AskToAct:
 
     policy: object = None  # ThresholdPolicy | LearnedPolicy; None means ThresholdPolicy(0.5)
     typer: QuestionTyper | None = None  # None means the rules only
-    mechanism: str = "prune"  # prune | rerun
+    mechanism: str = "prune"  # prune | rerun | fill (policy/fill.py: the answer written in)
     k: int = 5  # candidates kept for pruning and reported as top-k
     # How the policy reads the probabilities (policy/calibration.py); None: the raw softmax.
     calibration: Calibration | None = None
@@ -115,6 +118,9 @@ class AskToAct:
             raise ValueError(f"{p.shape[0]} probabilities for {len(classes)} classes")
         if self.calibration is not None:  # temperature scaling keeps the ranking, moves the margin
             p = self.calibration.apply(p[None, :])[0]
+        stated = stated_slots(instruction) if self.mechanism == "fill" else {}
+        if stated:  # fill: the command's own values are written into the candidates first
+            classes, p = constrain(p, classes, stated, self.k)
         idx = signals.top_k(p, self.k)
         feats = np.array(
             [[signals.margin(p), signals.entropy(p), signals.instruction_length(instruction)]]
@@ -126,7 +132,8 @@ class AskToAct:
             instruction=instruction, asked=bool(asked), margin=float(feats[0, 0]),
             entropy=float(feats[0, 1]), top1_prob=float(p[idx[0]]), length=int(feats[0, 2]),
             confidence=conf, top_labels=top_labels, top_probs=tuple(float(p[i]) for i in idx),
-            question=self.typer.question(top_labels) if asked else None, classes=tuple(classes),
+            question=question_avoiding(self.typer, top_labels, stated) if asked else None,
+            classes=tuple(classes), stated=stated,
         )  # fmt: skip
 
     def clarified_instruction(self, decision: Decision, answer: str | None) -> str | None:
@@ -139,17 +146,22 @@ class AskToAct:
         return rerun_text(decision.instruction, q.slot, answer)
 
     def resolve(self, decision: Decision, answer: str | None,
-                rerun: Callable[[str], Sequence[float]] | None = None) -> Resolution:  # fmt: skip
+                rerun: Callable[[str], Sequence[float]] | None = None, *,
+                slots: dict | None = None) -> Resolution:  # fmt: skip
         """The final label after the (at most one) answer.
 
         ``answer``: the slot value, ``NO_VALUE``, or None for no usable answer. For the rerun
         mechanism, ``rerun(text)`` returns the probabilities over the decision's classes for the
-        clarified instruction; it is called at most once.
+        clarified instruction; it is called at most once. ``slots``: every slot value a person's
+        reply named ("left, 20 degrees"); only ``fill`` uses more than the asked one.
         """
         top1 = decision.top_labels[0]
         q = decision.question
         if not decision.asked or q is None:
             return Resolution(top1, False, None)
+        if self.mechanism == "fill":
+            final = fill_resolve(q, decision.top_labels, answer, slots)
+            return Resolution(final, final != top1, answer)
         if self.mechanism == "prune":
             final = prune(decision.top_labels, q.slot, answer, q.proposed,
                           q.options if q.closed else None)  # fmt: skip

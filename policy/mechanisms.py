@@ -22,7 +22,8 @@ from functools import lru_cache
 from asktoact.grounding.labels import append_clarification, extract_attributes
 from asktoact.policy.oracle import NEITHER, NO_VALUE
 
-MECHANISMS = ("prune", "rerun")
+MECHANISMS = ("prune", "rerun", "fill")
+"""prune and rerun are the paper's; fill (:mod:`asktoact.policy.fill`) is ours, the live default."""
 
 
 @lru_cache(maxsize=65536)

@@ -1,0 +1,169 @@
+"""A person's whole reply to one question: every slot it names, a call-off, or an offered option.
+
+:func:`~asktoact.grounding.answers.parse_answer` reads one slot from an answer, as the offline
+oracle's words are read. A person says more and less than that: "left, 20 degrees" names two
+slots, "into the kitchen" a traversal and a target, "the second one" picks an offered option by
+position, "never mind" calls the episode off, "-5 feet" names a number that cannot be used.
+:func:`read_reply` returns all of it as a :class:`Reply`; the live loop turns it into an action
+(or into no action), and :func:`stated_slots` reads the same slots from a command itself so that
+the robot never asks for a value the command already gave.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from asktoact.grounding.answers import (
+    ANSWER_RULES,
+    DIRECTION_WORDS,
+    LENGTH_UNITS,
+    TRAVERSAL_ANSWERS,
+    _direction,
+    _yes_no,
+    angle_value,
+    distance_value,
+)
+from asktoact.grounding.labels import normalize_text, parse_label
+from asktoact.grounding.numbers import number_problem
+
+CANCEL = re.compile(
+    r"^(?:(?:oh\s+)?(?:no|nope|nah)\s*,?\s*)?(?:cancel(?:\s+(?:that|it|this))?|never\s*mind"
+    r"|forget\s+(?:it|that|about it)|stop(?:\s+(?:it|that|there))?|abort|halt|don'?t"
+    r"|do\s+not(?:\s+move)?|do\s+nothing|nothing|none|neither(?:\s+(?:one|of them))?"
+    r"|no(?:pe|ne)?|nah|quit|wait|hold\s+on)(?:\s+(?:please|thanks|thank you))?$"
+)
+"""Replies that call the episode off: nothing moves."""
+_FILLERS = re.compile(
+    r"^(?:(?:um+|uh+|er+|hmm+|well|ok(?:ay)?|so|like|please|just|maybe|i think|i'd say|"
+    r"i would say|i mean|let'?s say|make it|about|around|roughly|approximately|go|turn|move)"
+    r"[\s,]+)+"
+)
+_ORDINALS = (
+    (0, r"\b(?:the\s+)?(?:first|1st|former|top)(?:\s+one)?\b"),
+    (1, r"\b(?:the\s+)?(?:second|2nd|latter|other)(?:\s+one)?\b"),
+    (2, r"\b(?:the\s+)?(?:third|3rd)(?:\s+one)?\b"),
+    (-1, r"\b(?:the\s+)?last(?:\s+one)?\b"),
+    (0, r"^(?:either|either one|whichever|any|you choose|your choice|you decide|doesn'?t matter|"
+        r"i don'?t care|up to you|your call)$"),
+)  # fmt: skip
+"""Picking an offered option by position; "either" takes the robot's own first option."""
+_SLOT_WORDS = {
+    *DIRECTION_WORDS,
+    *LENGTH_UNITS,
+    "degree",
+    "degrees",
+    "the",
+    "a",
+    "it",
+    "more",
+    "bit",
+}
+_STRICT_TRAVERSAL = re.compile(r"\b(?:into|inside|through|thru|in to)\b")
+
+
+@dataclass(frozen=True)
+class Reply:
+    """What one reply says: slot values, a call-off, an offered option, or why it is unusable."""
+
+    text: str
+    slots: dict[str, str] = field(default_factory=dict)  # every slot value the reply names
+    cancel: bool = False  # the person called the episode off
+    choice: int | None = None  # index of the offered option picked by position
+    problem: str | None = None  # why a number in the reply cannot be used
+
+    @property
+    def usable(self) -> bool:
+        """Whether the reply gives the robot anything to act on (or to stop on)."""
+        return self.cancel or bool(self.slots)
+
+    def to_dict(self) -> dict:
+        """JSON-ready form for episode records."""
+        return {"text": self.text, "slots": dict(self.slots), "cancel": self.cancel,
+                "choice": self.choice, "problem": self.problem}  # fmt: skip
+
+
+def _clean(text: object) -> str:
+    t = normalize_text(text)
+    t = re.sub(r"[\s,]*\b(?:please|thanks|thank you|robot)$", "", t)
+    t = re.sub(r"[,]+\s*$", "", t).strip()
+    return _FILLERS.sub("", t).strip()
+
+
+def _all_slots(t: str, asked: str | None) -> dict[str, str]:
+    """Every slot value ``t`` names; numbers without a unit count only for the asked slot."""
+    out = {}
+    if d := _direction(t):
+        out["direction"] = d
+    if a := angle_value(t, bare=asked == "angle"):
+        out["angle"] = a
+    if (d := distance_value(t, bare=asked == "distance")) and "angle" not in out:
+        out["distance"] = d
+    if asked == "traversal" or _STRICT_TRAVERSAL.search(t):
+        mode = next((m for m, pattern in TRAVERSAL_ANSWERS if re.search(pattern, t)), None)
+        if mode:
+            out["traversal"] = mode
+    if asked == "target" or "traversal" in out:
+        if (place := ANSWER_RULES["target"](t)) and not _only_slot_words(place):
+            out["target"] = place
+    return out
+
+
+def _only_slot_words(place: str) -> bool:
+    """A "place" that is really a direction or amount ("left 20 degrees")."""
+    words = re.split(r"[^\w.']+", place)
+    return all(w in _SLOT_WORDS or w.replace(".", "").isdigit() for w in words if w)
+
+
+def read_reply(
+    text: object, slot: str, options: Sequence[str] = (), *, yes_no: bool = False
+) -> Reply:
+    """Read a reply to a question about ``slot`` that offered ``options``.
+
+    ``yes_no``: the question was yes or no ("Do you want me to ...?", "Should I send an
+    image?"): "no" answers the image question and calls off a proposed action. Never raises.
+    """
+    raw = text if isinstance(text, str) else ("" if text is None else str(text))
+    t = _clean(raw)
+    if not t:
+        return Reply(raw)
+    if CANCEL.match(t) and not (yes_no and slot == "image" and _yes_no(t) == "no"):
+        return Reply(raw, cancel=True)
+    if yes_no:
+        value = _yes_no(t)
+        if value == "no" and slot != "image":
+            return Reply(raw, cancel=True)
+        return Reply(raw, {slot: value} if value else {})
+    problem = number_problem(t)
+    t = re.sub(r"^(?:no|nope|not that|actually)\b[\s,]*", "", t)  # "no, left": a correction
+    for index, pattern in _ORDINALS if options else ():  # before numbers: "the first one"
+        if re.search(pattern, t) and -len(options) <= index < len(options):
+            return Reply(raw, {slot: options[index]}, choice=index % len(options))
+    return Reply(raw, _all_slots(t, slot), problem=problem)
+
+
+def stated_slots(instruction: object) -> dict[str, str]:
+    """The slot values a one-clause command states itself ("move forward 7 feet" -> direction
+    forward, distance 7 feet): numbers only with their unit, or right after a turn's or a move's
+    direction ("turn left 20"). Compound commands state nothing here (which clause a value
+    belongs to is the classifier's job)."""
+    t = normalize_text(instruction)
+    parsed = parse_label(t)
+    if len(parsed.actions) != 1 or number_problem(t):
+        return {}
+    action = parsed.actions[0]
+    kind = action.kind
+    if kind == "goto" and _only_slot_words(action.target or ""):  # "go back", "go 50 cm forward"
+        kind = "move"
+    out = {}
+    if (d := _direction(t)) and kind in ("turn", "move", "face", "unparsed"):
+        out["direction"] = d
+    bare_turn = kind == "turn" or bool(re.search(r"\b(?:turn|rotate|spin)\b", t))
+    if a := angle_value(t, bare=bare_turn and "direction" in out):
+        if re.search(r"\d|degree|turn|around|angle", t) and not re.search(r"\baround\b", t):
+            out["angle"] = a
+    move = kind == "move" or bool(re.search(r"\b(?:move|go|drive|back up)\b", t))
+    if (d := distance_value(t, bare=move and "direction" in out)) and "angle" not in out:
+        out["distance"] = d
+    return out
