@@ -45,6 +45,45 @@ def write_jsonl(path: str | Path, rows: Iterable[dict]) -> int:
     return n
 
 
+def safe_text(text: str) -> str:
+    """``text`` as valid UTF-8 whatever bytes it came from: bytes that were not UTF-8 (kept as
+    lone surrogates by Python's ``surrogateescape``) become U+FFFD, NUL characters are dropped.
+    Text typed at a terminal passes through here before it is logged or written as JSON."""
+    try:
+        raw = text.encode("utf-8", "surrogateescape")
+    except UnicodeEncodeError:  # a lone surrogate that was not an escaped byte
+        raw = text.encode("utf-8", "replace")
+    return raw.decode("utf-8", "replace").replace("\x00", "")
+
+
+class JsonlStream:
+    """JSON lines written as they come, for long runs: each row goes to ``<path>.partial`` as one
+    flushed line; :meth:`close` renames the file to ``path`` when the run completed, and leaves
+    ``<path>.partial`` (every finished row in it, and named so) when it did not."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self.partial = self.path.with_name(self.path.name + ".partial")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.fh = self.partial.open("w", encoding="utf-8")
+        self.rows = 0
+
+    def write(self, row: dict) -> None:
+        """Append one row as one line (one write call, then flush)."""
+        self.fh.write(json.dumps(row, ensure_ascii=False) + "\n")
+        self.fh.flush()
+        self.rows += 1
+
+    def close(self, complete: bool = True) -> Path:
+        """Close; returns the file the rows are in (``path``, or ``<path>.partial``)."""
+        if not self.fh.closed:
+            self.fh.close()
+        if complete:
+            os.replace(self.partial, self.path)
+            return self.path
+        return self.partial
+
+
 def write_json(path: str | Path, obj: object) -> None:
     """Write one JSON document atomically."""
     path = Path(path)

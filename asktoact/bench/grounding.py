@@ -20,6 +20,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 
 from asktoact.base import AskToActError
+from asktoact.cli.args import nonneg_int, positive_int, unit_float
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -29,14 +30,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--load", action="append", default=[], metavar="DIR",
                         help="benchmark a saved model folder instead of training (repeatable)")  # fmt: skip
     parser.add_argument("--text-model", default="", help="transformer: model id or folder")
-    parser.add_argument("--epochs", type=int, default=1, help="transformer epochs (default 1)")
-    parser.add_argument("--limit", type=int, default=0, help="first N training rows (0 = all)")
-    parser.add_argument("--clar-aug", type=float, default=0.55)
-    parser.add_argument("--repeats", type=int, default=50, help="latency repetitions")
-    parser.add_argument("--threads", type=int, default=0, help="torch threads (0 = default)")
+    parser.add_argument(
+        "--epochs", type=positive_int, default=1, help="transformer epochs (default 1)"
+    )
+    parser.add_argument(
+        "--limit", type=nonneg_int, default=0, help="first N training rows (0 = all)"
+    )
+    parser.add_argument("--clar-aug", type=unit_float, default=0.55)
+    parser.add_argument("--repeats", type=positive_int, default=50, help="latency repetitions")
+    parser.add_argument("--threads", type=nonneg_int, default=0, help="torch threads (0 = default)")
     parser.add_argument("--speed-study", action="store_true",
                         help="time transformer training steps under each CPU option")  # fmt: skip
-    parser.add_argument("--steps", type=int, default=20, help="speed study: steps per option")
+    parser.add_argument(
+        "--steps", type=positive_int, default=20, help="speed study: steps per option"
+    )
     parser.add_argument("--json", action="store_true", help="print JSON lines instead of a table")
 
 

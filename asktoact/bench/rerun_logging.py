@@ -17,15 +17,18 @@ import time
 from pathlib import Path
 
 from asktoact.base import AskToActError
+from asktoact.cli.args import jpeg_quality, positive_int
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``ask-to-act bench logging``."""
     p.add_argument("--model", default=None, help="model folder (default: the cached demo model)")
-    p.add_argument("--episodes", type=int, default=12, help="episodes per round")
-    p.add_argument("--rounds", type=int, default=3, help="rounds with and without logging each")
+    p.add_argument("--episodes", type=positive_int, default=12, help="episodes per round")
+    p.add_argument(
+        "--rounds", type=positive_int, default=3, help="rounds with and without logging each"
+    )
     p.add_argument("--size", default="160x120", help="camera frame size WxH")
-    p.add_argument("--jpeg-quality", type=int, default=85, help="0 logs raw RGB frames")
+    p.add_argument("--jpeg-quality", type=jpeg_quality, default=85, help="0 logs raw RGB frames")
     p.add_argument("--world", default="main")
 
 
@@ -58,8 +61,8 @@ def _static_bytes(folder: Path, env, jpeg: int) -> int:
     from asktoact.recording.recorder import Recorder, RecordingConfig
 
     path = folder / "static.rrd"
-    with Recorder(RecordingConfig(path=str(path), jpeg_quality=jpeg)) as rec:
-        rec.log_world(env.world.boxes())
+    with Recorder(RecordingConfig(path=str(path), jpeg_quality=jpeg, keep_empty=True)) as rec:
+        rec.log_env(env)
     return path.stat().st_size
 
 

@@ -15,6 +15,8 @@ import os
 import statistics
 import time
 
+from asktoact.cli.args import positive_int
+
 SIZES = ((160, 120), (320, 240), (640, 480))
 TURNS_DEG = (10, 45, 90, 180, 360)
 MOVES_FT = (1, 3, 10)
@@ -23,10 +25,12 @@ MOVES_FT = (1, 3, 10)
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``ask-to-act bench sim``."""
     parser.add_argument("--world", action="append", help="world(s) to measure (default: all)")
-    parser.add_argument("--repeats", type=int, default=5, help="runs per action (median is shown)")
-    parser.add_argument("--frames", type=int, default=60, help="frames per render size")
     parser.add_argument(
-        "--raw-steps", type=int, default=50000, help="mj_step calls for the ceiling"
+        "--repeats", type=positive_int, default=5, help="runs per action (median is shown)"
+    )
+    parser.add_argument("--frames", type=positive_int, default=60, help="frames per render size")
+    parser.add_argument(
+        "--raw-steps", type=positive_int, default=50000, help="mj_step calls for the ceiling"
     )
     parser.add_argument(
         "--render-defaults", action="store_true",

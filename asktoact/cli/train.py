@@ -1,8 +1,5 @@
-"""``ask-to-act train`` and ``ask-to-act predict``: fit a text action classifier, query one.
-
-``train`` writes the model folder and its ``metrics.json``; ``predict`` prints the top-5 labels
-of one command with their probabilities and the top-1/top-2 margin.
-"""
+"""``ask-to-act train``: fit a text action classifier; write the model folder and its
+``metrics.json`` (``ask-to-act predict`` queries one)."""
 
 from __future__ import annotations
 
@@ -11,6 +8,15 @@ import json
 import sys
 
 from asktoact.base import AskToActError
+from asktoact.cli.args import (
+    check_output,
+    nonneg_float,
+    nonneg_int,
+    positive_float,
+    positive_int,
+    seed_int,
+    unit_float,
+)
 
 # CLI flag (argparse dest) -> transformer config field; only flags given are passed on.
 TRANSFORMER_FLAGS = {
@@ -36,14 +42,8 @@ TFIDF_FLAGS = {"C": "C", "seed": "seed"}
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``train`` and ``predict`` subcommands."""
+    """Add ``train``."""
     _register_train(sub)
-    p = sub.add_parser("predict", help="print the top-5 labels of one command")
-    p.add_argument("--model", required=True, metavar="DIR", help="a trained model folder")
-    p.add_argument("text", nargs="+", help="the command, e.g. 'turn a bit left'")
-    p.add_argument("--k", type=int, default=5, help="how many labels to print (default 5)")
-    p.add_argument("--json", action="store_true", help="print one JSON object instead")
-    p.set_defaults(func=_predict)
 
 
 def _register_train(sub: argparse._SubParsersAction) -> None:
@@ -51,35 +51,39 @@ def _register_train(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--model", choices=("tfidf", "transformer"), default="tfidf")
     p.add_argument("--data", default="embedded", help="a dataset folder, or 'embedded'")
     p.add_argument("--out", required=True, metavar="DIR", help="model folder to write")
-    p.add_argument("--clar-aug", type=float, default=0.55, help="augmentation prob. (0 = off)")
+    p.add_argument("--clar-aug", type=unit_float, default=0.55, help="augmentation prob. (0 = off)")
     p.add_argument("--protocol", choices=("paper", "open-target"), default="paper",
                    help="slots augmentation appends: paper = the paper's six question types' "
                    "(default), open-target = also target (our extension)")  # fmt: skip
-    p.add_argument("--seed", type=int, default=42)
-    p.add_argument("--limit", type=int, default=0, help="use only the first N training rows")
+    p.add_argument("--seed", type=seed_int, default=42)
+    p.add_argument("--limit", type=nonneg_int, default=0, help="use only the first N training rows")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--C", type=float, default=None, help="tfidf: inverse regularisation")
+    p.add_argument("--C", type=positive_float, default=None, help="tfidf: inverse regularisation")
     t = p.add_argument_group("transformer (defaults: the paper's recipe)")
     t.add_argument("--text-model", default=None, help="model id or folder (default: MiniLM)")
-    t.add_argument("--epochs", type=int, default=None, help="default 8")
-    t.add_argument("--lr", type=float, default=None, help="default 1e-5")
-    t.add_argument("--head-lr", type=float, default=None, help="new head's lr (default: --lr)")
-    t.add_argument("--batch-size", type=int, default=None, help="default 8")
-    t.add_argument("--eval-batch-size", type=int, default=None, help="default 16")
-    t.add_argument("--grad-accum", type=int, default=None, help="default 2")
-    t.add_argument("--weight-decay", type=float, default=None, help="default 0.01")
-    t.add_argument("--warmup-ratio", type=float, default=None, help="default 0.06")
-    t.add_argument("--max-length", type=int, default=None, help="default 256")
+    t.add_argument("--epochs", type=positive_int, default=None, help="default 8")
+    t.add_argument("--lr", type=positive_float, default=None, help="default 1e-5")
+    t.add_argument(
+        "--head-lr", type=positive_float, default=None, help="new head's lr (default: --lr)"
+    )
+    t.add_argument("--batch-size", type=positive_int, default=None, help="default 8")
+    t.add_argument("--eval-batch-size", type=positive_int, default=None, help="default 16")
+    t.add_argument("--grad-accum", type=positive_int, default=None, help="default 2")
+    t.add_argument("--weight-decay", type=nonneg_float, default=None, help="default 0.01")
+    t.add_argument("--warmup-ratio", type=unit_float, default=None, help="default 0.06")
+    t.add_argument("--max-length", type=positive_int, default=None, help="default 256")
     t.add_argument("--fit-max-length", action="store_true", default=None,
                    help="cut max length to the longest training input")  # fmt: skip
     t.add_argument("--pad-to-max-length", action="store_true", default=None,
                    help="pad every batch to max length (default: dynamic padding)")  # fmt: skip
     t.add_argument("--bucket", action="store_true", default=None,
                    help="length-bucketed training batches")  # fmt: skip
-    t.add_argument("--threads", type=int, default=None, help="torch threads (0 = torch default)")
+    t.add_argument(
+        "--threads", type=nonneg_int, default=None, help="torch threads (0 = torch default)"
+    )
     t.add_argument("--freeze-encoder", action="store_true", default=None,
                    help="train only the classification head on cached encoder features")  # fmt: skip
-    t.add_argument("--label-smoothing", type=float, default=None, help="default 0.0")
+    t.add_argument("--label-smoothing", type=unit_float, default=None, help="default 0.0")
     p.set_defaults(func=_train)
 
 
@@ -101,9 +105,12 @@ def _config(args: argparse.Namespace) -> dict:
 
 def _train(args: argparse.Namespace) -> int:
     from asktoact.grounding.data import load_splits
+    from asktoact.grounding.models.integrity import check_save_target
     from asktoact.grounding.models.training import train_and_save
 
     config = _config(args)
+    check_output(args.out, folder=True)
+    check_save_target(args.out)  # before training: a folder of other files is never replaced
     splits = load_splits(args.data, seed=args.seed)
     if args.limit:
         splits["train"] = splits["train"][: args.limit]
@@ -130,25 +137,4 @@ def _train(args: argparse.Namespace) -> int:
     shown = {k: v for k, v in metrics.items() if k not in ("settings", "history")}
     print(json.dumps(shown, indent=2))
     print(f"wrote {args.out}/model.json and metrics.json", file=sys.stderr)
-    return 0
-
-
-def _predict(args: argparse.Namespace) -> int:
-    from asktoact.grounding.models import load_model
-
-    if args.k < 1:
-        raise AskToActError("--k must be at least 1")
-    text = " ".join(args.text)
-    if not text.strip():
-        raise AskToActError("empty command: give the words to classify")
-    clf = load_model(args.model)
-    top = clf.top_k(text, k=max(args.k, 2))
-    margin = top[0][1] - top[1][1] if len(top) > 1 else top[0][1]
-    top = top[: args.k]
-    if args.json:
-        print(json.dumps({"text": text, "top": [list(t) for t in top], "margin": margin}))
-        return 0
-    for label, prob in top:
-        print(f"{prob:.4f}  {label}")
-    print(f"margin  {margin:.4f}")
     return 0

@@ -2,8 +2,9 @@
 interactive loop; all through :class:`~asktoact.episodes.runner.EpisodeRunner`.
 
 Without ``--model`` the demo trains a small TF-IDF model on the embedded data once and caches it
-under ``$ASKTOACT_CACHE`` (default ``~/.cache/ask-to-act``); a cache that does not load (an
-interrupted write, a changed format) is deleted and trained again.
+under ``$ASKTOACT_CACHE`` (default ``~/.cache/ask-to-act``); a cache that does not load or fails
+its checksums (an interrupted write, a flipped bit, a changed format) is deleted and trained
+again.
 """
 
 from __future__ import annotations
@@ -13,12 +14,11 @@ import json
 import os
 import shutil
 import sys
-import tempfile
 from collections.abc import Callable, Iterator
 from dataclasses import replace
 from pathlib import Path
 
-from asktoact.base import AskToActError
+from asktoact.base import AskToActError, safe_text
 from asktoact.episodes.runner import EpisodeSpec
 
 DEMO_MODEL_CONFIG = {"word_ngrams": (1, 2), "char_ngrams": (0, 0), "min_df": 2, "max_iter": 300}
@@ -52,7 +52,8 @@ def cache_root() -> Path:
 
 
 def _cache_key(seed: int) -> str:
-    blob = json.dumps({"config": DEMO_MODEL_CONFIG, "data": "embedded", "seed": seed, "v": 1},
+    # v2: model folders carry checksums; a v1 cache (unverifiable) is never read again
+    blob = json.dumps({"config": DEMO_MODEL_CONFIG, "data": "embedded", "seed": seed, "v": 2},
                       sort_keys=True)  # fmt: skip
     return hashlib.sha256(blob.encode()).hexdigest()[:12]
 
@@ -64,26 +65,26 @@ def demo_model(seed: int = 42, log: Callable[[str], None] = print):
 
 
 def cached_model(folder: Path, train: Callable[[], object], log: Callable[[str], None] = print):
-    """Load the model saved at ``folder``; when it is missing or does not load, ``train()`` one
-    and save it there (into a temporary folder renamed into place, so a crash leaves no half
-    model). A cache that cannot be written is reported and skipped."""
+    """Load the model saved at ``folder`` (its checksums verified); when it is missing or does
+    not load, ``train()`` one and save it there (the save swaps a complete temporary folder into
+    place, so a crash leaves no half model). A cache that cannot be written is reported and
+    skipped."""
     from asktoact.grounding.models import load_model
 
     folder = Path(folder)
-    if folder.exists():
+    if os.path.lexists(folder):
         try:
             return load_model(folder)
         except Exception as exc:  # a corrupt cache is rebuilt, never fatal
             log(f"demo: cached model at {folder} does not load ({exc}); training again")
-            shutil.rmtree(folder, ignore_errors=True)
+            if folder.is_dir() and not folder.is_symlink():
+                shutil.rmtree(folder, ignore_errors=True)
+            else:
+                folder.unlink(missing_ok=True)
     model = train()
     try:
-        folder.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=folder.name + ".", dir=folder.parent))
-        model.save(tmp)
-        shutil.rmtree(folder, ignore_errors=True)
-        os.replace(tmp, folder)
-    except OSError as exc:
+        model.save(folder)
+    except (OSError, AskToActError) as exc:
         log(f"demo: could not cache the model under {folder.parent} ({exc}); continuing")
     return model
 
@@ -133,7 +134,16 @@ def make_agent(policy_path: str | None, tau: float | None, mechanism: str | None
 # ---------------------------------------------------------------- interactive input
 
 
-def terminal_commands(read: Callable[[str], str] = input, write=print) -> Iterator[EpisodeSpec]:
+def read_line(prompt: str) -> str:
+    """One line from the terminal as valid text, whatever bytes were typed or piped in (stdin is
+    read with ``surrogateescape`` so a stray byte never raises; :func:`safe_text` cleans it)."""
+    stdin = sys.stdin
+    if stdin is not None and hasattr(stdin, "reconfigure") and stdin.errors != "surrogateescape":
+        stdin.reconfigure(errors="surrogateescape")
+    return safe_text(input(prompt))
+
+
+def terminal_commands(read: Callable[[str], str] = read_line, write=print) -> Iterator[EpisodeSpec]:
     """Commands typed at the terminal, one per line, until end of input or ``quit``."""
     write("Type a command for the robot (empty line skips, 'quit' or Ctrl-D ends).")
     while True:
@@ -142,7 +152,7 @@ def terminal_commands(read: Callable[[str], str] = input, write=print) -> Iterat
         except EOFError:
             write("")
             return
-        line = line.strip()
+        line = safe_text(line).strip()
         if line.lower() in ("quit", "exit", "q"):
             return
         if line:

@@ -1,25 +1,36 @@
 """What every text action classifier shares: the label vocabulary, clarification augmentation,
 top-k metrics and the ``model.json`` manifest of a model folder.
 
-A model folder holds ``model.json`` (``{"kind": ..., "format": 1, "classes": [...], ...}``)
-beside the weights of that kind. Nothing here or in the model kinds unpickles a file: weights are
-safetensors, vocabularies and settings are JSON.
+A model folder holds ``model.json`` (``{"kind": ..., "format": 2, "classes": [...], "files":
+{path: sha256}, "checksum": ...}``) beside the weights of that kind; every load checks the
+checksums and every save replaces the folder in one step (:mod:`.integrity`). Nothing here or in
+the model kinds unpickles a file: weights are safetensors, vocabularies and settings are JSON.
 """
 
 from __future__ import annotations
 
 import json
 import random
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
-from asktoact.base import ArtifactError, write_json
+from asktoact.base import ArtifactError
 from asktoact.grounding.labels import append_clarification, extract_attributes
+from asktoact.grounding.models.integrity import (
+    MANIFEST,
+    atomic_save,
+    check_classes,
+    seal_manifest,
+    verify_folder,
+)
 
-MANIFEST = "model.json"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+"""2: the manifest carries SHA-256 checksums of its files and of itself."""
+LEGACY_FORMATS = (1,)
+"""Read with a warning: written before checksums existed, so they cannot be verified."""
 TOP_K = 5
 
 
@@ -33,6 +44,19 @@ class TextClassifier:
 
     kind = "abstract"
     classes_: list[str]
+
+    def __init_subclass__(cls, **kwargs):
+        # Every kind's save goes through a temporary folder swapped in when complete, so no
+        # kind (present or future) can leave new weights beside an old manifest.
+        super().__init_subclass__(**kwargs)
+        if "save" in cls.__dict__:
+            cls.save = atomic_save(cls.__dict__["save"])
+
+    @classmethod
+    def required_files(cls, folder: Path) -> tuple[str, ...]:
+        """Files (relative paths) a saved folder of this kind must hold and list in its
+        manifest; checked at load, before the kind reads anything."""
+        return ()
 
     def fit(self, train_rows: Sequence[dict], val_rows: Sequence[dict] | None = None):
         """Train on rows with ``instruction`` and ``label``; returns self."""
@@ -132,16 +156,20 @@ def softmax(scores: np.ndarray) -> np.ndarray:
 
 
 def write_manifest(folder: str | Path, kind: str, classes: Sequence[str], **extra) -> Path:
-    """Write ``model.json`` last, so its presence marks a complete model folder."""
+    """Write ``model.json`` last, with the SHA-256 of every file already in ``folder``, so its
+    presence marks a complete model folder and its checksums prove it whole."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    manifest = {"kind": kind, "format": FORMAT_VERSION, "classes": list(classes), **extra}
-    write_json(folder / MANIFEST, manifest)
+    classes = check_classes(list(classes), str(folder))
+    manifest = {"kind": kind, "format": FORMAT_VERSION, "classes": classes, **extra}
+    seal_manifest(folder, manifest)
     return folder
 
 
-def read_manifest(folder: str | Path) -> dict:
-    """Read and check ``model.json``; a missing or corrupt one raises ArtifactError."""
+def read_manifest(folder: str | Path, required: Sequence[str] = (), verify: bool = True) -> dict:
+    """Read and check ``model.json`` and the checksums of the files it lists (and of
+    ``required`` ones); a missing, corrupt or inconsistent folder raises ArtifactError naming
+    the file. ``verify=False`` only reads it (to learn the kind before the kind's checks)."""
     path = Path(folder) / MANIFEST
     if not path.is_file():
         raise ArtifactError(f"{folder} is not a model folder (no {MANIFEST})")
@@ -151,9 +179,18 @@ def read_manifest(folder: str | Path) -> dict:
         raise ArtifactError(f"{path}: corrupt model manifest ({exc})") from None
     if not isinstance(manifest, dict) or not isinstance(manifest.get("kind"), str):
         raise ArtifactError(f"{path}: model manifest has no 'kind'")
-    if manifest.get("format") != FORMAT_VERSION:
-        raise ArtifactError(f"{path}: unsupported model format {manifest.get('format')!r}")
-    classes = manifest.get("classes")
-    if not isinstance(classes, list) or not classes or not all(isinstance(c, str) for c in classes):
-        raise ArtifactError(f"{path}: model manifest has no label vocabulary")
+    fmt = manifest.get("format")
+    if fmt not in (FORMAT_VERSION, *LEGACY_FORMATS):
+        raise ArtifactError(f"{path}: unsupported model format {fmt!r}")
+    check_classes(manifest.get("classes"), str(path))
+    if not verify:
+        return manifest
+    if fmt == FORMAT_VERSION:
+        verify_folder(folder, manifest, required)
+    else:
+        print(f"warning: {path}: format {fmt} has no checksums, so the model cannot be verified; "
+              "train it again to get them", file=sys.stderr)  # fmt: skip
+        missing = [r for r in required if not (Path(folder) / r).is_file()]
+        if missing:
+            raise ArtifactError(f"{folder}: required file {missing[0]} is missing")
     return manifest

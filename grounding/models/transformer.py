@@ -33,6 +33,10 @@ from asktoact.grounding.models.base import (
 )
 
 HF_DIR = "hf"
+TOKENIZER_VOCABS = ("tokenizer.json", "vocab.txt", "vocab.json", "spiece.model",
+                    "sentencepiece.bpe.model")  # fmt: skip
+"""One of these holds the tokenizer's vocabulary; without it transformers falls back to a
+tokenizer that maps every word to [UNK]."""
 
 
 def quiet_transformers() -> None:
@@ -308,6 +312,17 @@ class TransformerClassifier(TextClassifier):
         )
 
     @classmethod
+    def required_files(cls, folder: Path) -> tuple[str, ...]:
+        """Config, safetensors weights, tokenizer config and a tokenizer vocabulary in ``hf/``."""
+        hf = Path(folder) / HF_DIR
+        vocab = next((v for v in TOKENIZER_VOCABS if (hf / v).is_file()), TOKENIZER_VOCABS[0])
+        weights = "model.safetensors"
+        if not (hf / weights).is_file() and (hf / f"{weights}.index.json").is_file():
+            weights += ".index.json"  # a sharded save: the index names the shards
+        files = ("config.json", weights, "tokenizer_config.json", vocab)
+        return tuple(f"{HF_DIR}/{f}" for f in files)
+
+    @classmethod
     def load(cls, folder: str | Path, manifest: dict) -> TransformerClassifier:
         """Read a saved model back; missing or inconsistent files raise ArtifactError."""
         from transformers import AutoModelForSequenceClassification, AutoTokenizer
@@ -328,4 +343,8 @@ class TransformerClassifier(TextClassifier):
         if clf.model.config.num_labels != len(clf.classes_):
             raise ArtifactError(f"{folder}: model has {clf.model.config.num_labels} outputs but "
                                 f"{len(clf.classes_)} labels")  # fmt: skip
+        id2label = {int(i): str(c) for i, c in (clf.model.config.id2label or {}).items()}
+        if id2label and id2label != dict(enumerate(clf.classes_)):
+            raise ArtifactError(f"{folder}: the labels of {HF_DIR}/config.json differ from (or are "
+                                f"in another order than) the manifest's")  # fmt: skip
         return clf
