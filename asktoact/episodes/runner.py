@@ -20,8 +20,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from asktoact.episodes.dialogue import (
+    CANCELLED,
+    NO_ACTION,
+    REJECTED,
+    Answer,
+    read_person_answer,
+    rejected_words,
+    said_before_acting,
+)
 from asktoact.episodes.record import EpisodeRecord
-from asktoact.grounding.labels import canonicalize, parse_answer
+from asktoact.grounding.labels import canonicalize
 from asktoact.policy import oracle_answer
 from asktoact.sim.render import RenderUnavailable
 
@@ -39,14 +48,6 @@ class EpisodeSpec:
     def __post_init__(self):
         if not isinstance(self.instruction, str) or not self.instruction.strip():
             raise ValueError("an episode needs a non-empty instruction")
-
-
-@dataclass
-class Answer:
-    """A reply to a question: the words as given and the slot value the grammar read."""
-
-    text: str | None
-    value: str | None  # None: no usable answer (the top-1 stays)
 
 
 # ---------------------------------------------------------------- answer sources
@@ -73,7 +74,7 @@ class ScriptedAnswers:
     def answer(self, question, spec: EpisodeSpec) -> Answer:
         """The scripted text for the asked slot (or the one text), parsed into a slot value."""
         text = spec.answer.get(question.slot) if isinstance(spec.answer, dict) else spec.answer
-        return Answer(text, parse_person_answer(question, text))
+        return read_person_answer(question, text)
 
 
 class KeyboardAnswers:
@@ -90,12 +91,11 @@ class KeyboardAnswers:
             text = self.read(f"robot: {question.text}\nyou> ")
         except EOFError:
             return Answer(None, None)
-        value = parse_person_answer(question, text)
-        if value is None and text.strip():
-            self.write(
-                f"robot: I could not read a {question.slot} from that; I'll go with my best guess."
-            )
-        return Answer(text, value)
+        return read_person_answer(question, text)
+
+    def tell(self, words: str) -> None:
+        """What the robot says back (its plan, or why it will not act)."""
+        self.write(f"robot: {words}")
 
 
 ANSWER_SOURCES: dict[str, type] = {
@@ -106,12 +106,9 @@ ANSWER_SOURCES: dict[str, type] = {
 
 
 def parse_person_answer(question, text: str | None) -> str | None:
-    """A free-text reply -> the slot value (``"about two feet"`` -> ``"2 feet"``), or None."""
-    if not text or not text.strip():
-        return None
-    if question.proposed is not None:  # "Do you want me to ...?" reads yes / no
-        return parse_answer("confirmation", text)
-    return parse_answer(question.slot, text)
+    """A free-text reply -> the asked slot's value (``"about two feet"`` -> ``"2 feet"``), or
+    None (:func:`~asktoact.episodes.dialogue.read_person_answer` reads the whole reply)."""
+    return read_person_answer(question, text).value
 
 
 # ---------------------------------------------------------------- results
@@ -135,19 +132,29 @@ class EpisodeRunner:
     """Runs episodes through model -> agent -> answers -> env, logging each to ``recorder``."""
 
     def __init__(
-        self, model, agent, env, answers, recorder=None, config: RunnerConfig | None = None
-    ):
+        self, model, agent, env, answers, recorder=None, config: RunnerConfig | None = None,
+        reject=None,
+    ):  # fmt: skip
+        self.reject = reject  # policy.reject.RejectOption: commands refused as not understood
         self.model, self.agent, self.env = model, agent, env
         self.answers, self.recorder = answers, recorder
         self.config = config if config is not None else RunnerConfig()
         self.classes = list(model.classes_)
         self.count = 0
         if recorder is not None:
-            recorder.log_world(env.world.boxes())
+            recorder.log_env(env)
+        self._last_frame: tuple[bytes, np.ndarray] | None = None  # (robot qpos, front frame)
 
     def _frame(self) -> np.ndarray | None:
+        """The front-camera frame; the last one again when the robot has not moved since (an
+        after-action frame is the next command's frame: the world is static)."""
+        key = np.asarray(self.env.data.qpos).tobytes()
+        if self._last_frame is not None and self._last_frame[0] == key:
+            return self._last_frame[1]
         try:
-            return self.env.render("front")
+            frame = self.env.render("front")
+            self._last_frame = (key, frame)
+            return frame
         except RenderUnavailable:  # no GL context: text-only episodes still run
             return None
 
@@ -167,19 +174,21 @@ class EpisodeRunner:
         probs = self._probs(spec.instruction, frame if self.config.use_frames else None)
         t["grounding"] = time.perf_counter()
         decision = self.agent.decide(probs, self.classes, spec.instruction)
+        refused = self.reject is not None and self.reject.refuses(probs, spec.instruction)
         answer = Answer(None, None)
-        if decision.asked:
+        if decision.asked and not refused:
             answer = self.answers.answer(decision.question, spec)
         t["answer"] = time.perf_counter()
-        resolution = self.agent.resolve(
-            decision, answer.value, rerun=lambda text: self._probs(text, frame)
-        )
+        final, said, status = self._outcome(spec, decision, answer, refused, frame)
+        for words in said:
+            getattr(self.answers, "tell", lambda _: None)(words)
         t["policy"] = time.perf_counter()
-        self._log_before(index, spec, decision, answer, resolution.final, frame)
+        self._log_before(index, spec, decision, answer, final, frame)
         t["log_before"] = time.perf_counter()
-        executed = self.env.execute(resolution.final)
+        executed = self.env.execute(final)  # NO_ACTION holds still: nothing moves
         t["execute"] = time.perf_counter()
-        result = self._result(index, spec, decision, answer, resolution.final, executed)
+        result = self._result(index, spec, decision, answer, final, executed)
+        result.status, result.said = status or result.status, said
         self._log_after(result, executed)
         t["end"] = time.perf_counter()
         result.seconds = _stage_seconds(t)
@@ -194,13 +203,26 @@ class EpisodeRunner:
                 on_result(results[-1])
         return results
 
+    def _outcome(self, spec, decision, answer, refused, frame) -> tuple[str, list[str], str | None]:
+        """(final label, what the robot says, a status that replaces the executor's or None):
+        a refused command and a called-off answer do nothing."""
+        if refused:
+            return NO_ACTION, [rejected_words(spec.instruction)], REJECTED
+        if decision.asked and answer.cancel:
+            return NO_ACTION, [said_before_acting(decision.question, answer, NO_ACTION)], CANCELLED
+        resolution = self.agent.resolve(decision, answer.value, slots=answer.slots or None,
+                                        rerun=lambda text: self._probs(text, frame))  # fmt: skip
+        if not decision.asked:
+            return resolution.final, [], None
+        return resolution.final, [said_before_acting(decision.question, answer, resolution.final)], None
+
     # ------------------------------------------------------------ logging and records
     def _log_before(self, index, spec, decision, answer, final, frame) -> None:
         rec = self.recorder
         if rec is None:
             return
         rec.begin_episode(index, spec.instruction, frame if self.config.record_frames else None,
-                          pose=self.env.pose)  # fmt: skip
+                          pose=self.env.pose, episode_id=spec.id)  # fmt: skip
         rec.log_candidates(decision.top_labels, decision.top_probs, decision.margin,
                            decision.entropy, self._tau())  # fmt: skip
         q = decision.question
@@ -214,7 +236,7 @@ class EpisodeRunner:
             return
         after = self._frame() if self.config.record_frames else None
         record = executed.to_dict(trajectory=True)
-        duration = self.recorder.log_execution(record, after)
+        duration = self.recorder.log_execution(record, after, render=self.env.render)
         self.recorder.end_episode(result.to_dict(), duration)
 
     def _tau(self) -> float:
@@ -229,6 +251,7 @@ class EpisodeRunner:
             confidence=float(decision.confidence), asked=bool(decision.asked),
             question=decision.question.to_dict() if decision.question else None,
             answer_text=answer.text, answer_value=answer.value, final_label=final,
+            answer_slots=dict(answer.slots),
             correct=None if gold is None else canonicalize(final) == canonicalize(gold),
             status=executed.status, start_pose=dict(executed.start_pose),
             end_pose=dict(executed.end_pose), sim_seconds=float(executed.sim_seconds),

@@ -1,19 +1,25 @@
-"""The one module that owns a run's Rerun recording: entity paths, timelines and the blueprint.
+"""The one writer of a run's Rerun recording: entity paths (:mod:`.paths`), timelines, blueprint.
 
-Everything else logs through :class:`Recorder`; no other module names an entity path. A run
-writes one ``.rrd`` (``recordings/<name>.rrd``) holding every episode of the run:
+Everything else logs through :class:`Recorder`. A run writes one ``.rrd`` holding every episode
+of the run, as one recording with two timelines (one file per run, not one per episode: the
+episode index, the running accuracy and ask rate, and the comparison of episodes need the whole
+run in one place; ``ask-to-act view --episode N`` jumps to one, ``--video`` exports a range):
 
-- timelines: ``episode`` (sequence, the episode index) and ``sim_time`` (duration, seconds of
-  simulated time, cumulative over the run so that episodes follow one another);
-- ``world/...`` the static floor plan (walls, doorways, objects, floors) as 3D boxes, the robot
-  as a transform over sim time with its body and heading arrow, and each episode's trajectory;
-- ``camera/command`` the command-time frame, ``camera/after`` the frame after the action;
-- ``dialogue`` text log lines, in order: command, question, answer, action, status;
-- ``candidates/probs`` the top-k probabilities as a bar chart and ``candidates/table`` the same
-  candidates with their labels (bar charts carry no labels);
-- ``signals/{margin,entropy,tau,asked}`` scalars;
-- ``episode/record`` the whole episode record as named values, for tools and tests.
+- ``episode`` (sequence, the episode index) and ``sim_time`` (duration, seconds of simulated
+  time, cumulative over the run so that episodes follow one another, 0.5 s apart);
+- ``world/...`` the static house (walls, doorways, labelled objects, floors, room names), the
+  robot drawn from the compiled MJCF's own visual geoms with its pose over sim time, the current
+  episode's trajectory, and two pinhole cameras (``world/cameras/command`` and ``/after``) with
+  their frustums where the command-time and the after-action frames were taken;
+- ``dialogue`` text lines in order: episode header, command, question, answer, action, status,
+  gold and correctness (when the gold label is known);
+- ``candidates/bars`` the top-k as labelled bars, ``candidates/probs`` a bar chart over rank,
+  ``candidates/table`` the same as markdown;
+- ``signals/{margin,entropy,tau,asked}`` (``asked`` as markers) and ``progress/{accuracy,
+  ask_rate}`` running over episodes;
+- ``episodes`` the episode index (one row per episode) and ``episode/record`` the whole record.
 
+Frames are JPEG-encoded (OpenCV) on a background thread, off the episode's critical path.
 The default blueprint travels with the file: in rerun-sdk 0.41 a blueprint given only to
 ``rr.init`` is lost on save, so it is passed to ``save``/``set_sinks`` as ``default_blueprint``.
 """
@@ -35,49 +41,47 @@ import numpy as np
 os.environ.setdefault("RERUN_ANALYTICS", "false")
 
 import rerun as rr  # noqa: E402
-import rerun.blueprint as rrb  # noqa: E402
 import rerun_bindings  # noqa: E402
 
-APPLICATION_ID = "ask-to-act"
+from asktoact.recording import rows, scene  # noqa: E402
+from asktoact.recording.atomic import PartFile  # noqa: E402
+from asktoact.recording.encoder import FrameEncoder  # noqa: E402
+from asktoact.recording.layout import INDEX_ARCHETYPE, blueprint  # noqa: E402,F401
+from asktoact.recording.paths import *  # noqa: E402,F403  (the entity paths, re-exported)
+from asktoact.recording.paths import (  # noqa: E402
+    APPLICATION_ID,
+    CAMERA_AFTER,
+    CAMERA_AFTER_MOUNT,
+    CAMERA_COMMAND,
+    CAMERA_COMMAND_MOUNT,
+    CANDIDATES_BARS,
+    CANDIDATES_PROBS,
+    CANDIDATES_TABLE,
+    DIALOGUE,
+    EPISODE_RECORD,
+    EPISODES,
+    PROGRESS_ACCURACY,
+    PROGRESS_ASK_RATE,
+    ROBOT,
+    ROBOT_BOXES,
+    ROBOT_WHEELS,
+    ROOM_LABELS,
+    SIGNAL_ASKED,
+    SIGNAL_ENTROPY,
+    SIGNAL_MARGIN,
+    SIGNAL_TAU,
+    TIMELINE_EPISODE,
+    TIMELINE_SIM,
+    TRAJECTORY,
+    WORLD,
+    WORLD_PARTS,
+)  # fmt: skip
+from asktoact.recording.readback import read_recording  # noqa: E402,F401  (re-exported)
+from asktoact.recording.rows import index_row  # noqa: E402,F401  (re-exported)
 
-# ---------------------------------------------------------------- timelines
-TIMELINE_EPISODE = "episode"
-TIMELINE_SIM = "sim_time"
-
-# ---------------------------------------------------------------- entity paths
-WORLD = "world"
-WORLD_PARTS = {"wall": "world/walls", "doorway": "world/doorways", "object": "world/objects",
-               "floor": "world/floors"}  # fmt: skip
-"""Box kind (sim's ``world.boxes()``) -> entity."""
-ROBOT = "world/robot"
-ROBOT_BODY = "world/robot/body"
-ROBOT_HEADING = "world/robot/heading"
-TRAJECTORY = "world/trajectory"
-CAMERA_COMMAND = "camera/command"
-CAMERA_AFTER = "camera/after"
-DIALOGUE = "dialogue"  # one entity, so lines at the same time keep the order they were said
-CANDIDATES = "candidates"
-CANDIDATES_PROBS = "candidates/probs"
-CANDIDATES_TABLE = "candidates/table"
-SIGNALS = "signals"
-SIGNAL_MARGIN = "signals/margin"
-SIGNAL_ENTROPY = "signals/entropy"
-SIGNAL_TAU = "signals/tau"
-SIGNAL_ASKED = "signals/asked"
-EPISODE_RECORD = "episode/record"
-
-ROBOT_HALF_SIZE = (0.254, 0.215, 0.09)  # the Jackal's footprint (sim/constants.FOOTPRINT_HALF)
-ROBOT_Z = 0.09
-STATUS_LEVEL = {
-    "ok": "INFO",
-    "blocked": "WARN",
-    "timeout": "WARN",
-    "unresolved": "WARN",
-    "unsupported": "ERROR",
-}
-KIND_COLOR = {"wall": (170, 170, 180, 255), "doorway": (90, 200, 120, 120),
-              "object": (220, 140, 60, 255), "floor": (235, 230, 215, 60)}  # fmt: skip
-"""Fallback colours when a box carries none."""
+STATUS_LEVEL = {"ok": "INFO", "blocked": "WARN", "timeout": "WARN", "unresolved": "WARN",
+                "cancelled": "WARN", "rejected": "WARN", "unsupported": "ERROR"}  # fmt: skip
+FRUSTUM_COLOR = {CAMERA_COMMAND: (60, 170, 255, 255), CAMERA_AFTER: (255, 200, 0, 255)}
 
 
 @dataclass
@@ -90,7 +94,9 @@ class RecordingConfig:
     grpc_port: int = 9876  # port of the spawned viewer or of the served gRPC server
     jpeg_quality: int = 85  # camera frames as JPEG; 0 logs raw RGB
     max_pose_samples: int = 60  # robot transforms kept per episode (the trajectory keeps all)
-    focus: tuple[float, float] | None = None  # (x, y) the 3D view opens on; None: whole world
+    focus: tuple[float, ...] | None = None  # 3D view: (x, y) from above, (x0, y0, x1, y1) framed
+    threaded_frames: bool = True  # encode and log frames on a worker thread
+    keep_empty: bool = False  # write the file even when no episode was recorded
 
     def __post_init__(self):
         if self.path is None and not (self.spawn or self.serve):
@@ -103,43 +109,8 @@ class RecordingConfig:
             raise ValueError("max_pose_samples must be at least 2")
         if not 0 < int(self.grpc_port) < 65536:
             raise ValueError(f"invalid port {self.grpc_port}")
-
-
-def blueprint(focus: tuple[float, float] | None = None) -> rrb.Blueprint:
-    """The default layout: 3D world and dialogue left; cameras, candidates, signals right.
-
-    With ``focus`` (x, y) the 3D view opens looking nearly straight down on that point (the
-    walls are taller than a hallway is wide); without it, it frames the whole world."""
-    eye = None
-    if focus is not None:
-        x, y = (float(v) for v in focus)
-        eye = rrb.EyeControls3D(
-            position=(x, y - 3.5, 16.0), look_target=(x, y, 0.0), eye_up=(0, 0, 1)
-        )
-    return rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Vertical(
-                rrb.Spatial3DView(origin=WORLD, name="World", eye_controls=eye),
-                rrb.TextLogView(origin=DIALOGUE, name="Dialogue"),
-                row_shares=[3, 2],
-            ),
-            rrb.Vertical(
-                rrb.Horizontal(
-                    rrb.Spatial2DView(origin=CAMERA_COMMAND, name="Camera at command"),
-                    rrb.Spatial2DView(origin=CAMERA_AFTER, name="Camera after action"),
-                ),
-                rrb.Horizontal(
-                    rrb.BarChartView(origin=CANDIDATES_PROBS, name="Top-k probabilities"),
-                    rrb.TextDocumentView(origin=CANDIDATES_TABLE, name="Candidates"),
-                ),
-                rrb.TimeSeriesView(origin=SIGNALS, name="Margin, entropy, tau"),
-                row_shares=[2, 2, 1],
-            ),
-            column_shares=[3, 2],
-        ),
-        rrb.TimePanel(timeline=TIMELINE_SIM),
-        collapse_panels=True,
-    )
+        if self.focus is not None and len(self.focus) not in (2, 4):
+            raise ValueError("focus is (x, y) or (x0, y0, x1, y1)")
 
 
 def candidates_markdown(labels: Sequence[str], probs: Sequence[float]) -> str:
@@ -162,8 +133,18 @@ class Recorder:
         self.stream = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
         self.urls: dict[str, str] = {}
         self.closed = False
+        self.mounts: dict[str, scene.CameraMount] = {}  # camera name -> mount on the robot
+        self.tally = {"episodes": 0, "asked": 0, "scored": 0, "correct": 0}
+        self._last_pose: dict | None = None
+        self._pinholes: set[tuple] = set()
+        self.saved = False  # whether the file sink is open (see _save)
+        self.bounds: tuple[float, float, float, float] | None = None  # the house, once logged
+        self._robot_drawn = False
+        # the file is written under a temporary name and renamed when complete (atomic.py)
+        self.part = PartFile(config.path) if config.path is not None else None
         self._open_sinks()
-        self._log_robot_shape()
+        self.frames = FrameEncoder(self.stream, config.jpeg_quality, config.threaded_frames)
+        self._log_styles()
 
     # ------------------------------------------------------------ sinks
     def _open_sinks(self) -> None:
@@ -171,9 +152,9 @@ class Recorder:
         if cfg.path is not None:
             Path(cfg.path).parent.mkdir(parents=True, exist_ok=True)
         if cfg.path is not None and not (cfg.spawn or cfg.serve):
-            self.stream.save(cfg.path, default_blueprint=bp)
-            return
-        sinks: list = [rr.FileSink(cfg.path)] if cfg.path is not None else []
+            return  # the file opens at the first episode (_save): a run without one leaves
+            # an existing file as it was; until then rerun buffers the stream in memory
+        sinks: list = [rr.FileSink(str(self.part.path))] if self.part is not None else []
         if cfg.spawn:
             from asktoact.recording.viewer import spawn_native_viewer
 
@@ -186,12 +167,36 @@ class Recorder:
             self.urls["grpc"] = server.uri
         self.stream.set_sinks(*sinks, default_blueprint=bp)
 
+    @property
+    def file_only(self) -> bool:
+        """True when the recording goes to a file and nowhere else (its opening is deferred)."""
+        return self.config.path is not None and not (self.config.spawn or self.config.serve)
+
+    def _save(self) -> None:
+        """Open the file sink (the one write path of a file-only recording) with the blueprint,
+        framed on the house when no focus was given; the buffered stream goes into it."""
+        focus = self.config.focus if self.config.focus is not None else self.bounds
+        self.stream.save(str(self.part.path), default_blueprint=blueprint(focus))
+        self.saved = True
+
     def close(self) -> None:
         """Flush, and finalise the file (its footer is written here); a served gRPC stream or
-        a spawned viewer's connection stays open until the process ends. Idempotent."""
+        a spawned viewer's connection stays open until the process ends. Idempotent. A
+        file-only recording without a single episode writes nothing and says so."""
         if self.closed:
             return
         self.closed = True
+        try:
+            self.frames.stop()  # every queued camera frame is in the stream before the footer
+        except RuntimeError as exc:
+            print(f"warning: {exc}", file=sys.stderr)
+        if self.file_only and not self.saved and self.config.keep_empty:
+            self._save()
+        if self.file_only and not self.saved:
+            print(f"warning: no episode was recorded; {self.config.path} was not written "
+                  "(an existing file there is left as it was)", file=sys.stderr)  # fmt: skip
+            self.stream.disconnect()
+            return
         try:
             self.stream.flush()
         except RuntimeError as exc:  # a viewer closed or unreachable: the file still completes
@@ -200,6 +205,8 @@ class Recorder:
             self.stream.disconnect()
         else:  # drops only the file-like sink of the tee, the streaming ones stay live
             rerun_bindings.finalize_deferred_sinks(recording=self.stream.to_native())
+        if self.part is not None:
+            self.part.commit()  # read back whole, then renamed over the target; else an error
 
     def __enter__(self) -> Recorder:
         return self
@@ -208,52 +215,101 @@ class Recorder:
         self.close()
 
     # ------------------------------------------------------------ static world
-    def _log_robot_shape(self) -> None:
-        body = rr.Boxes3D(half_sizes=[ROBOT_HALF_SIZE], colors=[(240, 90, 20)], fill_mode="solid")
-        arrow = rr.Arrows3D(
-            origins=[(0, 0, ROBOT_Z)], vectors=[(0.7, 0, 0)], colors=[(255, 220, 0)]
-        )
-        self.stream.log(ROBOT_BODY, body, static=True)
-        self.stream.log(ROBOT_HEADING, arrow, static=True)
+    def _log_styles(self) -> None:
+        """Series names, colours and markers; static, they hold for the whole run."""
+        styles = {
+            SIGNAL_MARGIN: rr.SeriesLines(names="margin", colors=(230, 90, 160), widths=2),
+            SIGNAL_TAU: rr.SeriesLines(names="tau (ask below)", colors=(250, 210, 60), widths=2),
+            SIGNAL_ENTROPY: rr.SeriesLines(
+                names="entropy", colors=(120, 170, 255), widths=1, visible_series=[False]
+            ),  # fmt: skip
+            SIGNAL_ASKED: rr.SeriesPoints(
+                names="asked (1) / acted (0)",
+                colors=(80, 220, 120),
+                markers="cross",
+                marker_sizes=5,
+            ),  # fmt: skip
+            PROGRESS_ACCURACY: rr.SeriesLines(
+                names="accuracy (gold known)", colors=(80, 220, 120), widths=2
+            ),  # fmt: skip
+            PROGRESS_ASK_RATE: rr.SeriesLines(names="ask rate", colors=(250, 160, 60), widths=2),
+        }
+        for path, style in styles.items():
+            self.stream.log(path, style, static=True)
 
-    def log_world(self, boxes: Sequence[dict]) -> None:
-        """Log the world's boxes ({name, kind, center, half_size, rgba}) once, as static data."""
+    def log_env(self, env) -> None:
+        """The static scene of an environment: the house with its room names, the robot from
+        the compiled model's visual geoms, and the robot's front and chase camera mounts."""
+        from asktoact.sim import constants as C
+
+        self.log_world(env.world.boxes(), rooms=env.world.rooms)
+        self.bounds = tuple(float(v) for v in env.world.bounds())
+        self.log_robot(scene.robot_parts(env.model, C.BASE_BODY))
+        w, h = int(env.config.width), int(env.config.height)
+        for name in (C.FRONT_CAMERA, C.FOLLOW_CAMERA):
+            self.mounts[name] = scene.camera_mount(env.model, name, w, h)
+
+    def log_world(self, boxes: Sequence[dict], rooms: Sequence | None = None) -> None:
+        """Log the world's boxes ({name, kind, center, half_size, rgba[, yaw_deg]}) and the
+        room names (objects with ``.name`` and ``.center``) once, as static data."""
         by_kind: dict[str, list[dict]] = {}
         for box in boxes:
             by_kind.setdefault(str(box.get("kind", "object")), []).append(box)
         s = self.stream
         s.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         for kind, items in by_kind.items():
-            path = WORLD_PARTS.get(kind, f"world/{kind}")
-            colors = [
-                _rgba255(b.get("rgba"), KIND_COLOR.get(kind, (200, 200, 200, 255))) for b in items
-            ]
             s.log(
-                path,
-                rr.Boxes3D(
-                    centers=[tuple(b["center"]) for b in items],
-                    half_sizes=[tuple(b["half_size"]) for b in items],
-                    colors=colors,
-                    labels=[str(b.get("name", "")) for b in items] if kind == "object" else None,
-                    fill_mode="solid" if kind != "doorway" else "majorwireframe",
-                ),
-                static=True,
+                WORLD_PARTS.get(kind, f"world/{kind}"), rows.world_boxes(kind, items), static=True
             )
+        if rooms:
+            positions, names = scene.room_labels(rooms)
+            s.log(ROOM_LABELS, rr.Points3D(positions, labels=names, show_labels=True,
+                                           radii=0.04, colors=(60, 60, 60)), static=True)  # fmt: skip
+
+    def log_robot(self, parts: Sequence[scene.Part]) -> None:
+        """The robot's visual geoms in its own frame (static; ``world/robot`` moves them)."""
+        boxes = [p for p in parts if p.shape == "box"]
+        wheels = [p for p in parts if p.shape == "cylinder"]
+        if boxes:
+            self.stream.log(ROBOT_BOXES, rr.Boxes3D(
+                centers=[p.pos for p in boxes], half_sizes=[p.size for p in boxes],
+                quaternions=[p.quat_xyzw for p in boxes], colors=[p.rgba for p in boxes],
+                fill_mode="solid"), static=True)  # fmt: skip
+        if wheels:
+            self.stream.log(ROBOT_WHEELS, rr.Cylinders3D(
+                lengths=[2 * p.size[1] for p in wheels], radii=[p.size[0] for p in wheels],
+                centers=[p.pos for p in wheels], quaternions=[p.quat_xyzw for p in wheels],
+                colors=[p.rgba for p in wheels], fill_mode="solid"), static=True)  # fmt: skip
+        self._robot_drawn = bool(parts)
 
     # ------------------------------------------------------------ one episode
     def _at(self, sim_seconds: float) -> None:
         self.stream.set_time(TIMELINE_EPISODE, sequence=self.episode)
         self.stream.set_time(TIMELINE_SIM, duration=self.sim_offset + float(sim_seconds))
 
-    def begin_episode(self, index: int, command: str, frame: np.ndarray | None, pose=None) -> None:
-        """Start episode ``index`` at the current sim time: the command and its frame."""
+    def _times(self, sim_seconds: float) -> dict:
+        return {TIMELINE_EPISODE: ("sequence", self.episode),
+                TIMELINE_SIM: ("duration", self.sim_offset + float(sim_seconds))}  # fmt: skip
+
+    def begin_episode(self, index: int, command: str, frame: np.ndarray | None, pose=None,
+                      episode_id: str | None = None) -> None:  # fmt: skip
+        """Start episode ``index`` at the current sim time: the command and its frame. A start
+        pose away from the last end pose is said in the dialogue (the run reset the robot)."""
+        if self.file_only and not self.saved:
+            self._save()
         self.episode = int(index)
         self._at(0.0)
-        self.stream.log(DIALOGUE, rr.TextLog(f"[{index}] command: {command}", level="INFO"))
-        if frame is not None:
-            self._log_image(CAMERA_COMMAND, frame)
+        s = self.stream
+        s.log(TRAJECTORY, rr.Clear(recursive=False))  # the last episode's path goes
         if pose is not None:
+            if rows.moved(self._last_pose, pose):
+                s.log(DIALOGUE, rr.TextLog(f"[{index}] reset: the robot starts at "
+                                           f"{rows.where(pose)}", level="DEBUG"))  # fmt: skip
             self._log_pose(pose)
+        who = f" ({episode_id})" if episode_id and str(episode_id) != str(index) else ""
+        s.log(DIALOGUE, rr.TextLog(f"[{index}] command{who}: {command}", level="INFO"))
+        if frame is not None:
+            self._log_frame(CAMERA_COMMAND, frame, pose, "front", 0.0)
 
     def log_candidates(
         self,
@@ -263,13 +319,14 @@ class Recorder:
         entropy: float,
         tau: float,
     ) -> None:
-        """The top-k candidates (bar chart and labelled table) and the ask signals."""
+        """The top-k candidates (labelled bars, bar chart, table) and the ask signals."""
         s = self.stream
-        s.log(CANDIDATES_PROBS, rr.BarChart(np.asarray(probs, dtype=np.float32)))
-        s.log(
-            CANDIDATES_TABLE,
-            rr.TextDocument(candidates_markdown(labels, probs), media_type="text/markdown"),
-        )
+        p = np.asarray(probs, dtype=np.float32)
+        ranks = np.arange(1, len(p) + 1, dtype=np.float32)
+        s.log(CANDIDATES_PROBS, rr.BarChart(p, abscissa=ranks))
+        s.log(CANDIDATES_BARS, rows.candidate_bars(labels, p))
+        s.log(CANDIDATES_TABLE,
+              rr.TextDocument(candidates_markdown(labels, probs), media_type="text/markdown"))  # fmt: skip
         s.log(SIGNAL_MARGIN, rr.Scalars(float(margin)))
         s.log(SIGNAL_ENTROPY, rr.Scalars(float(entropy)))
         s.log(SIGNAL_TAU, rr.Scalars(float(tau)))
@@ -292,15 +349,17 @@ class Recorder:
         """The final label the controller executes."""
         self.stream.log(DIALOGUE, rr.TextLog(f"action: {label}", level="INFO"))
 
-    def log_execution(self, result: dict, frame: np.ndarray | None = None) -> float:
+    def log_execution(self, result: dict, frame: np.ndarray | None = None, render=None) -> float:
         """The executed motion (trajectory, poses over sim time, after-frame) and its status.
 
-        ``result`` is an execution record (``ExecutionResult.to_dict()``-like). Returns the
+        ``result`` is an execution record (``ExecutionResult.to_dict()``-like). When the front
+        camera's after-action frame is blank (facing a wall) and ``render(camera)`` is given,
+        the chase camera's frame is logged instead, and the dialogue says so. Returns the
         episode's sim seconds; the next episode starts after them.
         """
         traj = list(result.get("trajectory") or [])
         t0 = float(traj[0].get("t", 0.0)) if traj else 0.0  # env time at the start of the motion
-        self._log_poses(_downsample(traj, int(self.config.max_pose_samples)), t0)
+        self._log_poses(rows.downsample(traj, int(self.config.max_pose_samples)), t0)
         duration = float(
             result.get("sim_seconds") or (traj[-1].get("t", 0.0) - t0 if traj else 0.0)
         )
@@ -310,33 +369,73 @@ class Recorder:
             self.stream.log(
                 TRAJECTORY, rr.LineStrips3D([strip], colors=[(30, 120, 230)], radii=[0.05])
             )
-        if result.get("end_pose"):
-            self._log_pose(result["end_pose"])
+        end = result.get("end_pose")
+        if end:
+            self._log_pose(end)
         if frame is not None:
-            self._log_image(CAMERA_AFTER, frame)
+            camera = "front"
+            if render is not None and scene.frame_is_blank(frame):
+                frame, camera = self._chase_frame(frame, render)
+            self._log_frame(CAMERA_AFTER, frame, end, camera, duration)
         status = str(result.get("status", "unknown"))
         level = STATUS_LEVEL.get(status, "WARN")
         self.stream.log(DIALOGUE, rr.TextLog(f"status: {status}", level=level))
         return duration
 
+    def _chase_frame(self, frame: np.ndarray, render) -> tuple[np.ndarray, str]:
+        from asktoact.base import AskToActError
+
+        try:
+            chase = render("follow")
+        except AskToActError:
+            return frame, "front"
+        self.stream.log(DIALOGUE, rr.TextLog(
+            "after-action frame from the chase camera: the front camera faces a wall",
+            level="DEBUG"))  # fmt: skip
+        return chase, "follow"
+
     def end_episode(self, record: dict, duration: float) -> None:
-        """Log the whole episode record as named values and advance the sim clock."""
+        """The verdict (gold, correctness), the episode's row of the index, the running
+        accuracy and ask rate, and the whole record as named values; then advance the clock."""
         self._at(duration)
-        values = {k: v for k, v in record.items() if isinstance(v, (str, bool, int, float))}
+        rec = record.to_dict() if hasattr(record, "to_dict") else dict(record)
+        s = self.stream
+        for text, level in rows.verdict_lines(rec):
+            s.log(DIALOGUE, rr.TextLog(text, level=level))
+        s.log(EPISODES, rr.DynamicArchetype(INDEX_ARCHETYPE, components=rows.index_row(rec)))
+        self._log_progress(rec)
+        values = {k: v for k, v in rec.items() if isinstance(v, (str, bool, int, float))}
         values = {k: float(v) if isinstance(v, int) and not isinstance(v, bool) else v
                   for k, v in values.items()}  # fmt: skip
-        values["json"] = json.dumps(record, default=str, ensure_ascii=False)
-        self.stream.log(EPISODE_RECORD, rr.AnyValues(**values))
+        values["json"] = json.dumps(rec, default=str, ensure_ascii=False)
+        s.log(EPISODE_RECORD, rr.AnyValues(**values))
+        if rec.get("end_pose"):
+            self._last_pose = dict(rec["end_pose"])
         self.spans.append((self.sim_offset, self.sim_offset + max(float(duration), 0.0)))
         self.sim_offset += max(float(duration), 0.0) + 0.5  # a visible gap between episodes
 
+    def _log_progress(self, rec: dict) -> None:
+        t = self.tally
+        t["episodes"] += 1
+        t["asked"] += bool(rec.get("asked"))
+        if rec.get("correct") is not None:
+            t["scored"] += 1
+            t["correct"] += bool(rec["correct"])
+            self.stream.log(PROGRESS_ACCURACY, rr.Scalars(t["correct"] / t["scored"]))
+        self.stream.log(PROGRESS_ASK_RATE, rr.Scalars(t["asked"] / t["episodes"]))
+
     # ------------------------------------------------------------ helpers
     def _log_pose(self, pose: dict) -> None:
+        if not getattr(self, "_robot_drawn", False):  # no model given: the footprint stands in
+            self.stream.log(ROBOT_BOXES, rr.Boxes3D(half_sizes=[ROBOT_HALF_SIZE],
+                            centers=[(0, 0, 0.12)], colors=[(240, 190, 20)],
+                            fill_mode="solid"), static=True)  # fmt: skip
+            self._robot_drawn = True
         yaw = np.deg2rad(float(pose.get("yaw_deg", 0.0)))
         self.stream.log(
             ROBOT,
             rr.Transform3D(
-                translation=(float(pose["x"]), float(pose["y"]), ROBOT_Z),
+                translation=(float(pose["x"]), float(pose["y"]), 0.0),
                 rotation=rr.RotationAxisAngle(axis=(0, 0, 1), radians=float(yaw)),
             ),
         )
@@ -354,74 +453,31 @@ class Recorder:
                 rr.TimeColumn(TIMELINE_SIM, duration=times),
             ],
             columns=rr.Transform3D.columns(
-                translation=[(float(p["x"]), float(p["y"]), ROBOT_Z) for p in points],
+                translation=[(float(p["x"]), float(p["y"]), 0.0) for p in points],
                 rotation_axis_angle=[
                     rr.RotationAxisAngle(axis=(0, 0, 1), radians=float(a)) for a in yaw
                 ],  # fmt: skip
             ),
         )
 
-    def _log_image(self, path: str, frame: np.ndarray) -> None:
-        img = np.ascontiguousarray(np.asarray(frame, dtype=np.uint8)[..., :3])
-        archetype = rr.Image(img)
-        if self.config.jpeg_quality > 0:
-            archetype = archetype.compress(jpeg_quality=int(self.config.jpeg_quality))
-        self.stream.log(path, archetype)
+    def _log_frame(self, path: str, frame: np.ndarray, pose: dict | None, camera: str,
+                   sim_seconds: float) -> None:  # fmt: skip
+        """A camera frame in 3D: the pinhole (once), where it was taken, and the image; the
+        image is encoded and logged on the frame thread."""
+        height, width = np.shape(frame)[:2]
+        mount = self.mounts.get(camera) or scene.default_mount(camera, width, height)
+        if (path, camera, width, height) not in self._pinholes:
+            self._pinholes.add((path, camera, width, height))
+            self.stream.log(path, rr.Pinhole(
+                focal_length=mount.focal_px * height / mount.height, width=width, height=height,
+                camera_xyz=rr.ViewCoordinates.RUB, image_plane_distance=0.6,
+                color=FRUSTUM_COLOR[path]), static=True)  # fmt: skip
+        if pose is not None:
+            translation, quat = scene.mount_in_world(pose, mount)
+            mount_path = CAMERA_COMMAND_MOUNT if path == CAMERA_COMMAND else CAMERA_AFTER_MOUNT
+            self.stream.log(mount_path, rr.Transform3D(
+                translation=translation, quaternion=rr.Quaternion(xyzw=quat)))  # fmt: skip
+        self.frames.submit(path, frame, self._times(sim_seconds))
 
 
-def _downsample(points: list, n: int) -> list:
-    if len(points) <= n:
-        return points
-    idx = np.unique(np.linspace(0, len(points) - 1, n).round().astype(int))
-    return [points[i] for i in idx]
-
-
-def _rgba255(rgba, fallback) -> tuple[int, int, int, int]:
-    if rgba is None:
-        return tuple(fallback)
-    vals = [float(v) for v in rgba]
-    if len(vals) == 3:
-        vals.append(1.0)
-    if max(vals) <= 1.0:
-        vals = [v * 255.0 for v in vals]
-    return tuple(int(round(min(max(v, 0.0), 255.0))) for v in vals[:4])
-
-
-# ---------------------------------------------------------------- reading back
-
-
-def read_recording(path: str | Path) -> dict[str, list[dict]]:
-    """Every logged row of a recording file, by entity path (without the leading ``/``).
-
-    Each row holds ``episode`` (int or None), ``sim_time`` (seconds or None), ``static`` and one
-    entry per component column (``"TextLog:text"`` ...) with that row's values as Python lists.
-    Rows are sorted by episode, then sim time. Read with rerun's own ``RrdReader``.
-    """
-    import pyarrow as pa
-    from rerun.chunk import RrdReader
-
-    path = Path(path)
-    if not path.is_file():
-        from asktoact.base import ArtifactError
-
-        raise ArtifactError(f"recording not found: {path}")
-    out: dict[str, list[dict]] = {}
-    for chunk in RrdReader(path).stream():
-        batch = chunk.to_record_batch()
-        names = [n for n in batch.schema.names if n not in ("rerun.controls.RowId", "log_time")]
-        cols = {}
-        for name in names:
-            col = batch.column(name)
-            if name == TIMELINE_SIM:
-                col = col.cast(pa.int64())
-            cols[name] = col.to_pylist()
-        for i in range(batch.num_rows):
-            row = {n: cols[n][i] for n in names}
-            row["static"] = chunk.is_static
-            row.setdefault(TIMELINE_EPISODE, None)
-            sim = row.get(TIMELINE_SIM)
-            row[TIMELINE_SIM] = None if sim is None else sim / 1e9
-            out.setdefault(chunk.entity_path.lstrip("/"), []).append(row)
-    for rows in out.values():
-        rows.sort(key=lambda r: (r[TIMELINE_EPISODE] or -1, r[TIMELINE_SIM] or 0.0))
-    return out
+ROBOT_HALF_SIZE = (0.254, 0.215, 0.12)  # the Jackal's footprint (sim/constants.FOOTPRINT_HALF)

@@ -25,7 +25,8 @@ BOXES = [
 
 
 def _episode(rec: R.Recorder, index: int, frame: np.ndarray, x0: float) -> None:
-    rec.begin_episode(index, "turn a bit left", frame, pose={"x": x0, "y": 0.0, "yaw_deg": 0.0})
+    pose = {"x": x0, "y": 0.0, "yaw_deg": 0.0}
+    rec.begin_episode(index, "turn a bit left", frame, pose=pose, episode_id=f"ep{index}")
     rec.log_candidates(
         ["turn left 45 degrees", "turn left 90 degrees"], [0.55, 0.30], 0.25, 1.1, 0.4
     )
@@ -35,7 +36,12 @@ def _episode(rec: R.Recorder, index: int, frame: np.ndarray, x0: float) -> None:
     traj = [{"t": 0.1 * i, "x": x0 + 0.1 * i, "y": 0.05 * i, "yaw_deg": 4.5 * i} for i in range(11)]
     result = {"status": "ok", "sim_seconds": 1.0, "trajectory": traj, "end_pose": traj[-1]}
     duration = rec.log_execution(result, frame)
-    rec.end_episode({"index": index, "command": "turn a bit left", "asked": True}, duration)
+    record = {"index": index, "id": f"ep{index}", "instruction": "turn a bit left", "asked": True,
+              "question": {"text": "How far should I turn?"}, "answer_text": "about forty five",
+              "answer_value": "45 degrees", "final_label": "turn left 45 degrees",
+              "gold_label": "turn left 45 degrees" if index == 0 else "turn left 90 degrees",
+              "correct": index == 0, "status": "ok", "end_pose": traj[-1]}  # fmt: skip
+    rec.end_episode(record, duration)
 
 
 @pytest.fixture(scope="module")
@@ -60,26 +66,36 @@ def test_entities_and_values_read_back(written):
     assert data[R.WORLD_PARTS["object"]][0]["Boxes3D:labels"] == ["shoe"]
     lines = [r["TextLog:text"][0] for r in data[R.DIALOGUE] if r["episode"] == 0]
     assert [line.split(":")[0] for line in lines] == [
-        "[0] command",
+        "[0] command (ep0)",
         "robot asks [angle]",
         "answer",
         "action",
         "status",
+        "[0] gold",
     ]  # in the order said
-    assert lines[0] == "[0] command: turn a bit left" and "How far should I turn?" in lines[1]
+    assert lines[0] == "[0] command (ep0): turn a bit left" and "How far" in lines[1]
+    assert lines[5] == "[0] gold: turn left 45 degrees  ✓ correct"
+    wrong = [r["TextLog:text"][0] for r in data[R.DIALOGUE] if r["episode"] == 1][-1]
+    assert wrong == "[1] gold: turn left 90 degrees  ✗ wrong (final: turn left 45 degrees)"
     assert lines[2] == "answer: about forty five -> 45 degrees"
     assert lines[3] == "action: turn left 45 degrees" and lines[4] == "status: ok"
     bars = data[R.CANDIDATES_PROBS]
     assert [r["episode"] for r in bars] == [0, 1]
     assert np.allclose(bars[0]["BarChart:values"][0]["buffer"], [0.55, 0.30], atol=1e-6)
     assert "turn left 90 degrees" in data[R.CANDIDATES_TABLE][0]["TextDocument:text"][0]
-    assert data[R.SIGNAL_TAU][0]["Scalars:scalars"] == [pytest.approx(0.4)]
+    taus = [r for r in data[R.SIGNAL_TAU] if not r["static"]]
+    assert taus[0]["Scalars:scalars"] == [pytest.approx(0.4)]
 
 
 def test_image_size_and_pose_moves(written):
     _, data = written
-    blob = bytes(data[R.CAMERA_COMMAND][0]["EncodedImage:blob"][0])
-    assert Image.open(io.BytesIO(blob)).size == (64, 48)
+    rows = [r for r in data[R.CAMERA_COMMAND] if r.get("EncodedImage:blob")]
+    assert Image.open(io.BytesIO(bytes(rows[0]["EncodedImage:blob"][0]))).size == (64, 48)
+    pinhole = [r for r in data[R.CAMERA_COMMAND] if r["static"]][0]
+    assert pinhole["Pinhole:resolution"][0] == [64, 48]  # the frustum matches the frame
+    mounts = [r for r in data[R.CAMERA_AFTER_MOUNT] if r["episode"] == 0]
+    x = mounts[-1]["Transform3D:translation"][0][0]
+    assert x == pytest.approx(1.0 + 0.22 * np.cos(np.deg2rad(45)), abs=1e-3)  # on the robot
     poses = [r for r in data[R.ROBOT] if r["episode"] == 0]
     xs = [r["Transform3D:translation"][0][0] for r in poses]
     assert len(poses) <= 5 + 2 and xs[-1] - xs[0] == pytest.approx(1.0, abs=1e-5)
@@ -89,7 +105,7 @@ def test_image_size_and_pose_moves(written):
 
 def test_sim_time_runs_on_across_episodes(written):
     _, data = written
-    starts = [r["sim_time"] for r in data[R.DIALOGUE] if "command:" in r["TextLog:text"][0]]
+    starts = [r["sim_time"] for r in data[R.DIALOGUE] if "] command" in r["TextLog:text"][0]]
     assert starts[0] == 0.0 and starts[1] >= 1.0  # episode 1 starts after episode 0's second
     assert all(r["episode"] == 1 for r in data[R.ROBOT] if r["sim_time"] > starts[1])
 
@@ -122,3 +138,53 @@ def test_config_validation():
 def test_candidates_table_escapes_pipes():
     md = R.candidates_markdown(["a | b"], [1.0])
     assert "a \\| b" in md and md.count("\n") == 2
+
+
+def test_episode_index_progress_and_reset(written):
+    _, data = written
+    rows = data[R.EPISODES]
+    assert [r["episode"] for r in rows] == [0, 1]
+    row = {k.split(":")[-1]: v[0] for k, v in rows[1].items() if k.startswith("EpisodeIndex:")}
+    assert row == {"id": "ep1", "command": "turn a bit left", "asked": "yes",
+                   "question": "How far should I turn?", "answer": "about forty five -> 45 degrees",
+                   "final": "turn left 45 degrees", "gold": "turn left 90 degrees",
+                   "correct": "✗", "status": "ok"}  # fmt: skip
+    acc = [r["Scalars:scalars"][0] for r in data[R.PROGRESS_ACCURACY] if not r["static"]]
+    ask = [r["Scalars:scalars"][0] for r in data[R.PROGRESS_ASK_RATE] if not r["static"]]
+    assert acc == [1.0, 0.5] and ask == [1.0, 1.0]
+    # episode 1 starts at x = 1.0, not where episode 0 ended (x = 1.0, but turned 45 degrees)
+    said = [r["TextLog:text"][0] for r in data[R.DIALOGUE] if r["episode"] == 1]
+    assert said[0].startswith("[1] reset: the robot starts at (1.0, 0.0)")
+    labels = [r for r in data[R.CANDIDATES_BARS]][0]["Boxes2D:labels"]
+    assert labels == ["1. turn left 45 degrees  (0.55)", "2. turn left 90 degrees  (0.30)"]
+
+
+def test_robot_drawn_from_the_mjcf_geoms(tmp_path):
+    import mujoco
+
+    from asktoact.recording.scene import camera_mount, robot_parts
+    from asktoact.sim import constants as C
+
+    model = mujoco.MjModel.from_xml_path(str(C.ROBOT_XML))
+    parts = {p.name: p for p in robot_parts(model)}
+    assert {"chassis", "top_plate", "camera_mount", *C.WHEEL_GEOMS} <= set(parts)
+    assert "collision" not in parts  # the collision box is not drawn
+    assert parts["top_plate"].rgba[:3] == (242, 191, 13)  # the Jackal's yellow
+    assert parts["wheel_front_left"].shape == "cylinder"
+    front = camera_mount(model, C.FRONT_CAMERA, 320, 240)
+    assert front.fovy_deg == pytest.approx(60.0) and front.pos == pytest.approx((0.22, 0, 0.24))
+    path = tmp_path / "robot.rrd"
+    with R.Recorder(R.RecordingConfig(path=str(path), keep_empty=True)) as rec:
+        rec.log_robot(list(parts.values()))
+    data = R.read_recording(path)
+    assert len(data[R.ROBOT_BOXES][0]["Boxes3D:half_sizes"]) == 5
+    assert len(data[R.ROBOT_WHEELS][0]["Cylinders3D:radii"]) == 4
+
+
+def test_no_episode_leaves_an_existing_file_alone(tmp_path, capsys):
+    path = tmp_path / "demo.rrd"
+    path.write_bytes(b"an older recording")
+    with R.Recorder(R.RecordingConfig(path=str(path))) as rec:
+        rec.log_world(BOXES)  # the world is logged, but no episode ever begins
+    assert path.read_bytes() == b"an older recording"
+    assert "no episode was recorded" in capsys.readouterr().err

@@ -148,8 +148,12 @@ def test_recorded_episode_reads_back(model, env, tmp_path):
     assert f"action: {results[0].final_label}" in lines
     bars = data[R.CANDIDATES_PROBS]
     assert np.allclose(bars[0]["BarChart:values"][0]["buffer"], results[0].top_probs, atol=1e-6)
-    blob = bytes(data[R.CAMERA_COMMAND][0]["EncodedImage:blob"][0])
+    frames = [r for r in data[R.CAMERA_COMMAND] if r.get("EncodedImage:blob")]
+    blob = bytes(frames[0]["EncodedImage:blob"][0])
     assert Image.open(io.BytesIO(blob)).size == (64, 48)
+    after = [r for r in data[R.CAMERA_AFTER] if r.get("EncodedImage:blob")]
+    assert [r["episode"] for r in after] == [0, 1]  # both frames of every episode
+    assert len(data[R.ROBOT_WHEELS][0]["Cylinders3D:radii"]) == 4  # the MJCF's own wheels
     xs = [row["Transform3D:translation"][0][0] for row in data[R.ROBOT] if row["episode"] == 0]
     assert max(xs) - min(xs) > 1.0  # five feet east, if the oracle's answer kept it
     record = json.loads(data[R.EPISODE_RECORD][1]["json"][0])
@@ -193,20 +197,22 @@ def test_demo_interactive_reads_the_terminal(model_dir, tmp_path, capsys, monkey
 
 
 def test_run_cli_needs_a_model(capsys):
-    assert main(["run", "--episodes", "2"]) == 2
+    assert main(["run", "--limit", "2"]) == 2
     assert "needs --model" in capsys.readouterr().err
+    assert main(["run", "--episodes", "2"]) == 2  # the old count flag names its replacement
+    assert "run --limit N" in capsys.readouterr().err
 
 
 def test_run_cli_evaluates_and_records(model_dir, tmp_path, capsys):
-    rec, out = tmp_path / "run.rrd", tmp_path / "episodes.jsonl"
-    rc = main(["run", "--model", str(model_dir), "--split", "test", "--episodes", "3",
-               "--record", str(rec), "--out", str(out), "--size", "64x48"])  # fmt: skip
+    rec, out = tmp_path / "run.rrd", tmp_path / "run"
+    rc = main(["run", "--model", str(model_dir), "--split", "test", "--limit", "3",
+               "--record", str(rec), "--out", str(out), "--size", "64x48", "--seed", "3"])  # fmt: skip
     assert rc == 0
-    summary = json.loads(
-        [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("{")][0]
-    )
+    summary = json.loads(capsys.readouterr().out)  # stdout is the summary alone
     assert summary["episodes"] == 3 and 0.0 <= summary["accuracy"] <= 1.0
-    assert len(out.read_text().splitlines()) == 3
+    assert len((out / "episodes.jsonl").read_text().splitlines()) == 3
+    written = json.loads((out / "summary.json").read_text())
+    assert written["settings"]["seed"] == 3 and written["episodes"] == 3
     data = R.read_recording(rec)
     assert [row["episode"] for row in data[R.CANDIDATES_PROBS]] == [0, 1, 2]
 

@@ -1,0 +1,96 @@
+"""The default blueprint of a recording (it travels with the file).
+
+Left: the 3D world (house, robot, camera frustums) over the dialogue and the episode index.
+Right: the two camera frames, the labelled top-k candidates, and two plots: the ask signals
+(margin against tau, ``asked`` as markers) and the running accuracy and ask rate.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import rerun.blueprint as rrb
+
+from asktoact.recording import paths as P
+from asktoact.recording.scene import house_eye
+
+INDEX_ARCHETYPE = "EpisodeIndex"  # the recorder logs the index under this archetype name
+EPISODE_COLUMNS = ("id", "command", "asked", "question", "answer", "final", "gold", "correct",
+                   "status")  # fmt: skip
+"""Columns of the episode index, in the order shown."""
+
+
+def _eye(focus: Sequence[float] | None) -> rrb.EyeControls3D | None:
+    """With a point (x, y): nearly straight down on it (walls are taller than a hallway is
+    wide); with bounds (x0, y0, x1, y1): the whole box from the south; None: rerun's own."""
+    if focus is None:
+        return None
+    vals = [float(v) for v in focus]
+    if len(vals) == 4:
+        position, target = house_eye(tuple(vals))
+    elif len(vals) == 2:
+        x, y = vals
+        position, target = (x, y - 3.5, 16.0), (x, y, 0.0)
+    else:
+        raise ValueError(f"focus is (x, y) or (x0, y0, x1, y1), got {focus!r}")
+    return rrb.EyeControls3D(position=position, look_target=target, eye_up=(0, 0, 1))
+
+
+def _episode_index() -> rrb.DataframeView:
+    return rrb.DataframeView(
+        origin=P.EPISODES,
+        name="Episodes",
+        query=rrb.archetypes.DataframeQuery(
+            timeline=P.TIMELINE_EPISODE,
+            select=[
+                P.TIMELINE_EPISODE,
+                *(f"/{P.EPISODES}:{INDEX_ARCHETYPE}:{c}" for c in EPISODE_COLUMNS),
+            ],
+        ),
+    )
+
+
+def _plots() -> rrb.Horizontal:
+    signals = rrb.TimeSeriesView(
+        origin=P.SIGNALS,
+        name="Ask signals: margin vs tau, asked",
+        axis_y=rrb.archetypes.ScalarAxis(range=(-0.05, 1.45)),  # room above 1 for the legend
+        plot_legend=rrb.PlotLegend(corner="LeftTop"),
+    )
+    progress = rrb.TimeSeriesView(
+        origin=P.PROGRESS,
+        name="Running accuracy and ask rate",
+        axis_y=rrb.archetypes.ScalarAxis(range=(-0.05, 1.3)),
+        plot_legend=rrb.PlotLegend(corner="LeftTop"),
+    )
+    return rrb.Horizontal(signals, progress)
+
+
+def blueprint(focus: Sequence[float] | None = None) -> rrb.Blueprint:
+    """The default layout; ``focus`` frames the 3D view (see :func:`_eye`)."""
+    cameras = rrb.Horizontal(
+        rrb.Spatial2DView(origin=P.CAMERA_COMMAND, name="Camera at command"),
+        rrb.Spatial2DView(origin=P.CAMERA_AFTER, name="Camera after action"),
+    )
+    candidates = rrb.Tabs(
+        rrb.Spatial2DView(origin=P.CANDIDATES_BARS, name="Top-k candidates"),
+        rrb.TextDocumentView(origin=P.CANDIDATES_TABLE, name="Candidates"),
+        rrb.BarChartView(origin=P.CANDIDATES_PROBS, name="Top-k probabilities"),
+    )
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(
+                rrb.Spatial3DView(origin=P.WORLD, name="World", eye_controls=_eye(focus)),
+                rrb.Horizontal(
+                    rrb.TextLogView(origin=P.DIALOGUE, name="Dialogue"),
+                    _episode_index(),
+                    column_shares=[2, 3],
+                ),
+                row_shares=[3, 2],
+            ),
+            rrb.Vertical(cameras, candidates, _plots(), row_shares=[5, 4, 4]),
+            column_shares=[3, 2],
+        ),
+        rrb.TimePanel(timeline=P.TIMELINE_SIM, state="collapsed"),
+        collapse_panels=True,
+    )

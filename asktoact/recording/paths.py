@@ -1,0 +1,46 @@
+"""Every entity path and timeline name of a recording, in one place.
+
+:mod:`asktoact.recording.recorder` writes them, :mod:`~asktoact.recording.layout` lays them out,
+:mod:`~asktoact.recording.readback` and ``ask-to-act view`` read them back; no other module
+names an entity path.
+"""
+
+from __future__ import annotations
+
+APPLICATION_ID = "ask-to-act"
+
+# ---------------------------------------------------------------- timelines
+TIMELINE_EPISODE = "episode"  # sequence: the episode index
+TIMELINE_SIM = "sim_time"  # duration: simulated seconds, cumulative over the run
+
+# ---------------------------------------------------------------- the 3D world
+WORLD = "world"
+WORLD_PARTS = {"wall": "world/walls", "doorway": "world/doorways", "object": "world/objects",
+               "floor": "world/floors"}  # fmt: skip
+"""Box kind (sim's ``world.boxes()``) -> entity."""
+ROOM_LABELS = "world/rooms"  # room names on the floors
+ROBOT = "world/robot"  # the robot's pose (Transform3D) over sim time
+ROBOT_BOXES = "world/robot/parts/boxes"  # chassis, plates, bumpers, camera mount (MJCF geoms)
+ROBOT_WHEELS = "world/robot/parts/wheels"  # the four wheels (MJCF cylinders)
+TRAJECTORY = "world/trajectory"  # the current episode's path
+CAMERA_COMMAND_MOUNT = "world/cameras/command"  # Transform3D: where the command frame was taken
+CAMERA_AFTER_MOUNT = "world/cameras/after"  # Transform3D: where the after-action frame was taken
+CAMERA_COMMAND = "world/cameras/command/image"  # Pinhole + the command-time frame
+CAMERA_AFTER = "world/cameras/after/image"  # Pinhole + the after-action frame
+
+# ---------------------------------------------------------------- text and plots
+DIALOGUE = "dialogue"  # one entity, so lines at the same time keep the order they were said
+CANDIDATES = "candidates"
+CANDIDATES_PROBS = "candidates/probs"  # bar chart (x = rank 1..k)
+CANDIDATES_BARS = "candidates/bars"  # labelled horizontal bars (a 2D view)
+CANDIDATES_TABLE = "candidates/table"  # markdown: rank, probability, label
+SIGNALS = "signals"
+SIGNAL_MARGIN = "signals/margin"
+SIGNAL_ENTROPY = "signals/entropy"
+SIGNAL_TAU = "signals/tau"
+SIGNAL_ASKED = "signals/asked"  # markers: 1 asked, 0 acted
+PROGRESS = "progress"
+PROGRESS_ACCURACY = "progress/accuracy"  # running accuracy of the final label (gold known)
+PROGRESS_ASK_RATE = "progress/ask_rate"  # running share of episodes that asked
+EPISODES = "episodes"  # the episode index: one row per episode (a dataframe view)
+EPISODE_RECORD = "episode/record"  # the whole episode record as named values, for tools
