@@ -6,7 +6,7 @@ Every policy maps an episode to a *confidence* c and asks when c < tau:
 - :class:`LearnedPolicy`: c = 1 - P(asking helps | margin, entropy, length), a logistic
   regression trained on validation episodes (target: see :func:`ask_helps`).
 
-tau is chosen on validation over 0.00, 0.05, ..., 0.90 by maximising
+tau is chosen on validation over 0.00, 0.05, ..., 1.00 by maximising
 J(tau) = Acc(tau) - lambda * Q/E(tau) (:func:`select_tau`). Ties in J (within 1e-12) are broken
 toward fewer questions, then toward the smaller tau: among equally good operating points the
 robot interrupts least.
@@ -21,8 +21,10 @@ import numpy as np
 from asktoact.base import ArtifactError
 from asktoact.policy.signals import FEATURES
 
-TAU_GRID = tuple(round(0.05 * i, 2) for i in range(19))
-"""0.00, 0.05, ..., 0.90: the paper's sweep."""
+TAU_GRID = tuple(round(0.05 * i, 2) for i in range(21))
+"""0.00, 0.05, ..., 1.00: the paper's sweep (0 ... 0.90) extended to the point where every
+episode asks (a softmax margin is below 1, and so is 1 - P(helps)), so that a J still rising at
+0.90 is seen; a selected tau at the grid's end is flagged (``operating.edge_flag``)."""
 DEFAULT_LAMBDA = 0.02
 J_TIE_TOLERANCE = 1e-12
 

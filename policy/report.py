@@ -157,7 +157,7 @@ def write_fig2(path: str | Path, settings: Sequence[dict]) -> Path:
     ax.set_xlabel("questions per episode (Q/E)")
     ax.set_ylabel("accuracy (test)")
     ax.set_title(
-        "Accuracy vs questions per episode (tau = 0.00 ... 0.90; * = selected on validation)",
+        "Accuracy vs questions per episode (tau = 0.00 ... 1.00; * = selected on validation)",
         fontsize=8,
     )
     ax.grid(alpha=0.3)

@@ -25,6 +25,7 @@ from asktoact.policy import AskToAct, QuestionTyper, ThresholdPolicy, oracle_ans
 from asktoact.policy.ask import (
     ASK_POLICIES,
     DEFAULT_LAMBDA,
+    TAU_GRID,
     LearnedPolicy,
     ask_helps,
     select_tau,
@@ -33,6 +34,9 @@ from asktoact.policy.ask import (
 from asktoact.policy.calibration import CALIBRATIONS, Calibration, gold_index
 from asktoact.policy.mechanisms import MECHANISMS
 from asktoact.policy.metrics import ambiguity_at_k, detection_scores, summarize
+from asktoact.policy.operating import edge_flag, operating_points, outcome_strings
+from asktoact.policy.oracle import NoisyOracle, slot_values
+from asktoact.policy.questions import PAPER, PROTOCOLS
 from asktoact.policy.report import write_fig2, write_tables
 from asktoact.policy.signals import feature_matrix
 
@@ -56,6 +60,10 @@ class EvalConfig:
     min_pair_count: int = 2  # a (top-1, top-2) pair needs this many validation rows to be mined
     folds: int = 5  # cross-validation folds for the learned policy's threshold selection
     seed: int = 42
+    protocol: str = PAPER  # paper (six question types, closed target) | open-target (ours)
+    epsilon: float = 0.0  # the oracle answers wrongly with this probability (NoisyOracle)
+    delta: float = 0.0  # ... and not at all with this one
+    noise_seed: int = 0  # the noisy oracle's seed (per episode id, so settings pair up)
     calibration: str = "raw"  # raw | temperature (fitted on validation NLL): what the policy reads
 
     def __post_init__(self):
@@ -73,6 +81,12 @@ class EvalConfig:
             )
         if self.split not in SPLITS or self.split == "validation":
             raise ArtifactError("--split must be train or test (validation selects tau)")
+        if self.protocol not in PROTOCOLS:
+            raise ArtifactError(
+                f"unknown protocol {self.protocol!r}; choose {' or '.join(PROTOCOLS)}"
+            )
+        if not (0 <= self.epsilon <= 1 and 0 <= self.delta <= 1 and self.epsilon + self.delta <= 1):
+            raise ArtifactError("epsilon and delta must lie in [0, 1] with epsilon + delta <= 1")
         if self.lam < 0 or self.k < 1 or self.min_pair_count < 1 or self.folds < 2:
             raise ArtifactError(
                 "lambda >= 0, k >= 1, min pair count >= 1 and folds >= 2 are required"
@@ -137,11 +151,21 @@ def _rerun_table(model, texts: list[str]) -> dict[str, np.ndarray]:
     return dict(zip(unique, probs, strict=True))
 
 
-def resolve_all(agent: AskToAct, model, scored: Scored, decisions: list) -> list:
-    """Oracle answers and resolutions for decisions; reruns are batched, then looked up."""
+def make_answerer(cfg: EvalConfig, classes):
+    """The answer of each asked episode: ``answer(decision, row)`` -> slot value or None. The
+    exact oracle, or the :class:`~asktoact.policy.oracle.NoisyOracle` when epsilon or delta > 0."""
+    if not cfg.epsilon and not cfg.delta:
+        return lambda d, row: oracle_answer(d.question, row["label"])
+    noisy = NoisyOracle(cfg.epsilon, cfg.delta, cfg.noise_seed, slot_values(classes))
+    return lambda d, row: noisy.answer(d.question, row["label"], str(row["id"]))
+
+
+def resolve_all(agent: AskToAct, model, scored: Scored, decisions: list, answer=None) -> list:
+    """Answers (``answer(decision, row)``; default the exact oracle) and resolutions for
+    decisions; reruns are batched, then looked up."""
+    answer = answer or (lambda d, row: oracle_answer(d.question, row["label"]))
     answers = [
-        oracle_answer(d.question, g) if d.asked else None
-        for d, g in zip(decisions, scored.golds, strict=True)
+        answer(d, row) if d.asked else None for d, row in zip(decisions, scored.rows, strict=True)
     ]
     texts = []
     if agent.mechanism == "rerun":
@@ -154,14 +178,14 @@ def resolve_all(agent: AskToAct, model, scored: Scored, decisions: list) -> list
 
 
 def counterfactual(
-    agent: AskToAct, model, scored: Scored, classes
+    agent: AskToAct, model, scored: Scored, classes, answer=None
 ) -> tuple[np.ndarray, np.ndarray]:
     """(correct now, correct if asked) for every row: the agent forced to ask one question."""
     decisions = [
         agent.decide(p, classes, t, force_ask=True)
         for p, t in zip(scored.probs, scored.instructions, strict=True)
     ]
-    finals = [r.final for r in resolve_all(agent, model, scored, decisions)]
+    finals = [r.final for r in resolve_all(agent, model, scored, decisions, answer)]
     golds = scored.golds
     now = np.array([d.top_labels[0] == g for d, g in zip(decisions, golds, strict=True)])
     asked = np.array([f == g for f, g in zip(finals, golds, strict=True)])
@@ -199,23 +223,26 @@ def fit_policy(cfg: EvalConfig, val: Scored, now: np.ndarray, if_asked: np.ndarr
     return LearnedPolicy.fit(features, target, tau=best["tau"], seed=cfg.seed), points, best
 
 
-def run_episodes(agent: AskToAct, model, scored: Scored, classes) -> list[EpisodeRecord]:
-    """The reported episodes, each decided and resolved by the agent (one code path)."""
+def run_episodes(
+    agent: AskToAct, model, scored: Scored, classes, answer=None, source: str = "oracle"
+) -> list[EpisodeRecord]:
+    """The reported episodes, each decided and resolved by the agent (one code path);
+    ``source`` names where the answers came from (oracle, noisy-oracle, scout)."""
     decisions = [
         agent.decide(p, classes, t) for p, t in zip(scored.probs, scored.instructions, strict=True)
     ]
     tau = float(getattr(agent.policy, "tau", float("nan")))
     out = []
-    for i, (row, d, res) in enumerate(
-        zip(scored.rows, decisions, resolve_all(agent, model, scored, decisions), strict=True)
-    ):
+    resolutions = resolve_all(agent, model, scored, decisions, answer)
+    for i, (row, d, res) in enumerate(zip(scored.rows, decisions, resolutions, strict=True)):
         out.append(EpisodeRecord(
             id=row["id"], index=i, instruction=row["instruction"], gold_label=row["label"],
             top_labels=list(d.top_labels), top_probs=[round(p, 6) for p in d.top_probs],
             margin=d.margin, entropy=d.entropy, confidence=d.confidence, tau=tau, asked=d.asked,
             question=d.question.to_dict() if d.question else None,
             answer_text=res.answer, answer_value=res.answer, final_label=res.final,
-            correct=res.final == row["label"],
+            correct=res.final == row["label"], protocol=agent.typer.protocol,
+            answer_source=source if d.asked else None,
         ))  # fmt: skip
     return out
 
@@ -234,20 +261,30 @@ def _model_info(model_dir: str) -> dict:
         name += ":" + (Path(str(config.get("text_model") or "")).name or "all-MiniLM-L6-v2")
         name += f" {config['epochs']}ep" if config.get("epochs") else ""
         name += " frozen encoder" if config.get("freeze_encoder") else ""
+    # Models trained before protocols existed appended every slot: open-target augmentation.
+    aug_protocol = (
+        settings.get("clar_aug_protocol", "open-target") if settings.get("clar_aug") else None
+    )
     if settings.get("clar_aug"):
-        name += f"+clar-aug {settings['clar_aug']}"
+        name += f"+clar-aug {settings['clar_aug']} ({aug_protocol})"
     return {"model_name": name, "model_kind": kind, "clar_aug": settings.get("clar_aug"),
+            "clar_aug_protocol": aug_protocol,
             "modality": manifest.get("modality", "text")}  # fmt: skip
 
 
 def _typer(cfg: EvalConfig, val: Scored, classes, info: dict) -> QuestionTyper:
     if cfg.question_map:
-        return QuestionTyper.load(cfg.question_map)
+        typer = QuestionTyper.load(cfg.question_map)
+        if typer.protocol != cfg.protocol:
+            raise ArtifactError(f"{cfg.question_map}: a {typer.protocol} question map; this run "
+                                f"uses the {cfg.protocol} protocol")  # fmt: skip
+        return typer
     from asktoact.policy.signals import top_k
 
     rankings = [[classes[i] for i in idx] for idx in top_k(val.probs, cfg.k)]
     return QuestionTyper.mine(rankings, val.golds, min_count=cfg.min_pair_count,
-                              source=f"mined on validation from {info['model_name']}")  # fmt: skip
+                              source=f"mined on validation from {info['model_name']}",
+                              protocol=cfg.protocol)  # fmt: skip
 
 
 def _code_version() -> str | None:
@@ -262,8 +299,23 @@ def _code_version() -> str | None:
     return out.stdout.strip() or None
 
 
+def answer_source(cfg: EvalConfig) -> str:
+    """Where the answers come from: ``oracle`` (exact) or ``noisy-oracle``."""
+    return "noisy-oracle" if cfg.epsilon or cfg.delta else "oracle"
+
+
+def oracle_info(cfg: EvalConfig) -> dict:
+    """The oracle's description for ``metrics.json`` and the tables."""
+    return {"source": answer_source(cfg), "epsilon": cfg.epsilon, "delta": cfg.delta,
+            "seed": cfg.noise_seed}  # fmt: skip
+
+
 def _notes(cfg: EvalConfig, info: dict, typer: QuestionTyper) -> list[str]:
     notes = []
+    aug = info.get("clar_aug_protocol") or ("open-target" if info.get("clar_aug") else None)
+    if info.get("clar_aug") and aug != cfg.protocol:
+        notes.append(f"{info['model_name']}: clarification augmentation used the {aug} slots, "
+                     f"the questions the {cfg.protocol} protocol's")  # fmt: skip
     if cfg.mechanism == "rerun" and not info.get("clar_aug"):
         notes.append(f"{info['model_name']}: {NO_AUG_NOTE}")
     if info.get("model_kind") != "tfidf" and not cfg.question_map:
@@ -286,7 +338,8 @@ def evaluate(cfg: EvalConfig, out_dir: str | Path, *, log=print) -> dict:
     val, test = score_rows(model, splits["validation"]), score_rows(model, splits[cfg.split])
     typer = _typer(cfg, val, classes, info)
     probe = AskToAct(policy=ThresholdPolicy(tau=0.0), typer=typer, mechanism=cfg.mechanism, k=cfg.k)
-    now, if_asked = counterfactual(probe, model, val, classes)
+    answer, source = make_answerer(cfg, classes), answer_source(cfg)
+    now, if_asked = counterfactual(probe, model, val, classes, answer)
     write_distributions(out, model, classes, {"validation": (val, (now, if_asked)),
                         "test": (test, counterfactual(probe, model, test, classes))}, cfg.mechanism)  # fmt: skip
     calib = Calibration.fit(cfg.calibration, val.probs, gold_index(val.golds, classes))
@@ -295,12 +348,14 @@ def evaluate(cfg: EvalConfig, out_dir: str | Path, *, log=print) -> dict:
     val, test = Scored(val.rows, calib.apply(val.probs)), Scored(test.rows, calib.apply(test.probs))
     policy, points, best = fit_policy(cfg, val, now, if_asked)
     agent = AskToAct(policy=policy, typer=typer, mechanism=cfg.mechanism, k=cfg.k)
-    episodes = run_episodes(agent, model, test, classes)
+    episodes = run_episodes(agent, model, test, classes, answer, source)
     metrics = _test_metrics(cfg, agent, model, test, classes, episodes)
     metrics.update(info)
     metrics.update({
         "tau": best["tau"], "policy": cfg.policy, "mechanism": cfg.mechanism, "lambda": cfg.lam,
         "k": cfg.k, "model": str(cfg.model), "data": str(cfg.data), "split": cfg.split,
+        "protocol": cfg.protocol, "oracle": oracle_info(cfg), "tau_grid": list(TAU_GRID),
+        "tau_at_grid_edge": edge_flag(best["tau"], TAU_GRID),
         "calibration": calib.to_dict(),
         "validation": {"n": len(val.rows), "selected": best, "always_act_accuracy": float(now.mean()),
                        "ask_all_accuracy": float(if_asked.mean()),
@@ -327,9 +382,18 @@ def _test_metrics(cfg: EvalConfig, agent: AskToAct, model, test: Scored, classes
         top_labels=[e.top_labels for e in episodes], golds=test.golds,
         margins=np.array([e.margin for e in episodes]),
     )  # fmt: skip
-    now, if_asked = counterfactual(agent, model, test, classes)
+    now, if_asked = counterfactual(agent, model, test, classes, make_answerer(cfg, classes))
     features = feature_matrix(test.probs, test.instructions)
-    metrics["test_sweep"] = sweep(agent.policy.confidence(features), now, if_asked, lam=cfg.lam)
+    confidence = agent.policy.confidence(features)
+    metrics["test_sweep"] = sweep(confidence, now, if_asked, lam=cfg.lam)
+    groups = [str(r.get("file_name") or r["id"]) for r in test.rows]
+    points, outcomes = operating_points(
+        confidence=confidence, correct_now=now, correct_if_asked=if_asked,
+        selected_correct=[e.correct for e in episodes], groups=groups, seed=cfg.seed,
+    )  # fmt: skip
+    metrics["operating_points"] = points
+    metrics["per_episode"] = {"ids": [str(r["id"]) for r in test.rows], "groups": groups,
+                              "outcomes": outcome_strings(outcomes)}  # fmt: skip
     types = Counter(e.question["type"] for e in episodes if e.asked)
     metrics["question_types"] = dict(types.most_common())
     metrics["learned_auroc"] = metrics["learned_auprc"] = None

@@ -53,6 +53,8 @@ class EpisodeRecord:
     answer_text: str | None = None  # the reply's words as given
     answer_value: str | None = None  # the slot value the grammar read from them
     index: int | None = None  # position in its run
+    protocol: str | None = None  # question protocol: paper | open-target (policy.questions)
+    answer_source: str | None = None  # oracle | noisy-oracle | scout (a SCOUT commander) | person
     status: str | None = None  # execution status (ok | blocked | timeout | unsupported)
     start_pose: dict | None = None
     end_pose: dict | None = None

@@ -66,7 +66,12 @@ def test_eval_writes_the_report_files(setup, mechanism, policy):
     for key in ("tau", "accuracy", "always_act_accuracy", "qe", "answerable_at5", "wasted_at5",
                 "ambiguity_at5", "auroc", "auprc", "sweep"):  # fmt: skip
         assert key in metrics
-    assert len(metrics["sweep"]) == 19
+    assert len(metrics["sweep"]) == 21  # tau 0.00 ... 1.00
+    assert metrics["protocol"] == "paper" and metrics["oracle"]["source"] == "oracle"
+    matched = metrics["operating_points"]["matched"]
+    assert [m["target_qe"] for m in matched] == [0.10, 0.235, 0.30]
+    assert all(m["accuracy_ci"]["low"] <= m["accuracy"] <= m["accuracy_ci"]["high"] for m in matched)
+    assert {e["protocol"] for e in episodes} == {"paper"}
     # The reported episodes and the forced-ask sweep agree at the selected tau (one code path).
     point = next(p for p in metrics["test_sweep"] if p["tau"] == metrics["tau"])
     assert point["accuracy"] == pytest.approx(metrics["accuracy"])

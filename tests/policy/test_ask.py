@@ -20,7 +20,7 @@ IF_ASKED = [True, True, True, False]
 
 
 def test_grid_is_the_papers_sweep():
-    assert TAU_GRID[0] == 0.0 and TAU_GRID[-1] == 0.9 and len(TAU_GRID) == 19
+    assert TAU_GRID[0] == 0.0 and TAU_GRID[-1] == 1.0 and len(TAU_GRID) == 21
 
 
 def test_sweep_by_hand():
