@@ -1,5 +1,5 @@
-"""``ask-to-act eval``: the offline Ask-to-Act evaluation of one model, and ``eval-report``,
-which puts several evaluated settings into one set of tables and one Fig. 2."""
+"""``ask-to-act eval``: the offline Ask-to-Act evaluation of one model (``eval-report`` combines
+several runs). The selected operating point's metrics go to stdout as JSON, notes to stderr."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ SUMMARY_KEYS = ("tau", "accuracy", "always_act_accuracy", "qe", "answerable_at5"
 
 
 def register(subparsers) -> None:
-    """Add the ``eval`` and ``eval-report`` parsers."""
+    """Add ``eval``."""
     p = subparsers.add_parser("eval", help="offline Ask-to-Act evaluation (Tables II-IV, Fig. 2)")
     p.add_argument("--model", required=True, metavar="DIR", help="a trained model folder")
     p.add_argument("--data", default="embedded", help="a dataset folder, or 'embedded' (default)")
@@ -42,12 +42,6 @@ def register(subparsers) -> None:
     q.add_argument("--delta", type=float, default=0.0, help="noisy oracle: P(no answer)")
     q.add_argument("--noise-seed", type=int, default=0, help="noisy oracle seed (default 0)")
     p.set_defaults(func=run_eval)
-    r = subparsers.add_parser("eval-report", help="tables.md and fig2.png over several eval runs")
-    r.add_argument(
-        "runs", nargs="+", metavar="RUN_DIR", help="folders written by `ask-to-act eval`"
-    )
-    r.add_argument("--out", required=True, metavar="DIR")
-    r.set_defaults(func=run_report)
 
 
 def run_eval(args: argparse.Namespace) -> int:
@@ -72,14 +66,4 @@ def run_eval(args: argparse.Namespace) -> int:
     for note in metrics.get("notes", []):
         print(f"note: {note}")
     print(f"wrote {args.out}/episodes.jsonl, metrics.json, policy.json, tables.md, fig2.png")
-    return 0
-
-
-def run_report(args: argparse.Namespace) -> int:
-    """Write the combined tables and figure."""
-    from asktoact.episodes.evaluation import report
-
-    check_output(args.out, folder=True)
-    out = report(args.runs, args.out)
-    print(f"wrote {out}/tables.md and {out}/fig2.png")
     return 0

@@ -22,11 +22,15 @@ from asktoact.cli.options import CommandParser
 COMMAND_MODULES: tuple[str, ...] = (
     "asktoact.cli.labels",  # labels parse
     "asktoact.cli.data",  # data build | fetch-scout | frames
-    "asktoact.cli.train",  # train, predict
+    "asktoact.cli.train",  # train
+    "asktoact.cli.predict",  # predict
     "asktoact.cli.evaluate",  # eval (offline Ask-to-Act evaluation)
-    "asktoact.cli.sim",  # sim run | reenact
+    "asktoact.cli.eval_report",  # eval-report
+    "asktoact.cli.compare",  # compare-policies (every ask policy on the stored episodes)
+    "asktoact.cli.sim",  # sim run | render | worlds | reenact
     "asktoact.cli.eval_exec",  # eval-exec (execution-level evaluation)
-    "asktoact.cli.demo",  # demo, run
+    "asktoact.cli.demo",  # demo
+    "asktoact.cli.run",  # run
     "asktoact.cli.bench",  # bench <target>
 )
 
@@ -56,7 +60,10 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the process exit status."""
     _quiet_environment()
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help (0) or a usage error (2): a status, as from a command
+        return int(exc.code or 0)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2

@@ -39,6 +39,15 @@ TRANSFORMER_FLAGS = {
     "label_smoothing": "label_smoothing",
 }
 TFIDF_FLAGS = {"C": "C", "seed": "seed"}
+# multimodal kinds (issue 13): the image/context flags, plus the text flags each kind shares
+IMAGE_FLAGS = {"image_encoder": "image_encoder", "frames": "frames", "context": "context",
+               "image_weight": "image_weight", "context_weight": "context_weight"}  # fmt: skip
+FUSION_FLAGS = {"image_encoder": "image_encoder", "frames": "frames", "freeze_text": "freeze_text",
+                **{k: v for k, v in TRANSFORMER_FLAGS.items() if v in (
+                    "text_model", "epochs", "seed", "lr", "head_lr", "batch_size",
+                    "eval_batch_size", "grad_accum", "weight_decay", "warmup_ratio",
+                    "max_length", "threads")}}  # fmt: skip
+KIND_FLAGS = {"tfidf_image": {**TFIDF_FLAGS, **IMAGE_FLAGS}, "fusion": FUSION_FLAGS}
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -48,7 +57,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _register_train(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("train", help="train a text action classifier and write metrics.json")
-    p.add_argument("--model", choices=("tfidf", "transformer"), default="tfidf")
+    p.add_argument("--model", choices=("tfidf", "transformer", "tfidf_image", "fusion"),
+                   default="tfidf")  # fmt: skip
     p.add_argument("--data", default="embedded", help="a dataset folder, or 'embedded'")
     p.add_argument("--out", required=True, metavar="DIR", help="model folder to write")
     p.add_argument("--clar-aug", type=unit_float, default=0.55, help="augmentation prob. (0 = off)")
@@ -84,10 +94,32 @@ def _register_train(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--freeze-encoder", action="store_true", default=None,
                    help="train only the classification head on cached encoder features")  # fmt: skip
     t.add_argument("--label-smoothing", type=unit_float, default=None, help="default 0.0")
+    _register_multimodal(p)
     p.set_defaults(func=_train)
 
 
+def _register_multimodal(p: argparse.ArgumentParser) -> None:
+    m = p.add_argument_group("multimodal: tfidf_image, fusion (docs/grounding.md)")
+    m.add_argument("--image-encoder", default=None,
+                   help="default (the shipped frame CNN), random[:SEED], pose, none, cnn:PATH, "
+                   "or a CLIP vision model id/folder")  # fmt: skip
+    m.add_argument("--frames", default=None, metavar="DIR",
+                   help="frames folder of `ask-to-act data frames` (default $ASKTOACT_FRAMES)")  # fmt: skip
+    m.add_argument("--context", action="store_true", default=None,
+                   help="tfidf_image: add the dialogue context (previous instruction, last label)")  # fmt: skip
+    m.add_argument("--image-weight", type=nonneg_float, default=None, help="default 1.0")
+    m.add_argument("--context-weight", type=nonneg_float, default=None, help="default 0.5")
+    m.add_argument("--freeze-text", action="store_true", default=None,
+                   help="fusion: freeze the text encoder too (CPU variant; only the head trains)")  # fmt: skip
+
+
 def _config(args: argparse.Namespace) -> dict:
+    if args.model in KIND_FLAGS:
+        return _multimodal_config(args)
+    multimodal = [d for d in ("image_encoder", "frames", "context", "image_weight",
+                              "context_weight", "freeze_text") if getattr(args, d) is not None]  # fmt: skip
+    if multimodal:
+        raise AskToActError(f"flags for --model tfidf_image/fusion only: {', '.join(multimodal)}")
     flags = TRANSFORMER_FLAGS if args.model == "transformer" else TFIDF_FLAGS
     config = {
         field: getattr(args, dest)
@@ -99,6 +131,18 @@ def _config(args: argparse.Namespace) -> dict:
         if ignored:
             raise AskToActError(f"flags for --model transformer only: {', '.join(ignored)}")
     if args.quiet and args.model == "transformer":
+        config["progress"] = False
+    return config
+
+
+def _multimodal_config(args: argparse.Namespace) -> dict:
+    flags = KIND_FLAGS[args.model]
+    every = {**TRANSFORMER_FLAGS, **TFIDF_FLAGS, **IMAGE_FLAGS, **FUSION_FLAGS}
+    ignored = [d for d in every if d not in flags and getattr(args, d) is not None]
+    if ignored:
+        raise AskToActError(f"flags not used by --model {args.model}: {', '.join(ignored)}")
+    config = {f: getattr(args, d) for d, f in flags.items() if getattr(args, d) is not None}
+    if args.quiet and args.model == "fusion":
         config["progress"] = False
     return config
 

@@ -1,0 +1,138 @@
+"""Options and viewer plumbing shared by the commands that run episodes live (``demo``, ``run``).
+
+Not a command: ``asktoact.cli.demo`` and ``asktoact.cli.run`` each register their own command
+and call these. Session options come from :class:`~asktoact.episodes.session.SessionConfig`
+(defaults there), recording options from
+:class:`~asktoact.recording.recorder.RecordingConfig`. Prose (where the recording went, the web
+viewer's address) goes to stderr, so stdout keeps only a command's result.
+"""
+
+from __future__ import annotations
+
+import argparse
+import atexit
+import signal
+import socket
+import sys
+import time
+from pathlib import Path
+
+from asktoact.base import AskToActError
+from asktoact.cli.args import port, seed_int, unit_float
+from asktoact.cli.options import add_config_options
+
+SESSION_HELP = {
+    "policy": "policy.json from `ask-to-act eval`; none: a margin threshold",
+    "tau": "ask threshold in [0, 1], overrides the policy's",
+    "world": "registered world name or a spec .toml path",
+    "start": "start place or room; none: the world's default start",
+    "seed": "reset seed of every episode",
+    "size": "camera frame size WxH",
+}
+WEB_PORT = 9090  # the web viewer page's port on 127.0.0.1
+
+
+def say(*parts, **kw) -> None:
+    """Prose for the person at the terminal: stderr, so stdout stays machine-readable."""
+    print(*parts, file=sys.stderr, flush=True, **kw)
+
+
+def add_session_options(p: argparse.ArgumentParser, model_help: str) -> None:
+    """The session options (model, policy, world, ...) and the live viewer options."""
+    from asktoact.episodes.session import SessionConfig
+    from asktoact.policy.mechanisms import MECHANISMS
+    from asktoact.recording.recorder import RecordingConfig
+
+    p.add_argument("--model", default=None, metavar="DIR", help=model_help)
+    add_config_options(p, SessionConfig, SESSION_HELP, types={"tau": unit_float, "seed": seed_int})
+    p.add_argument("--mechanism", choices=MECHANISMS, default=None,
+                   help="the mechanism; overrides the policy's (default: the policy's)")  # fmt: skip
+    p.add_argument("--spawn", action="store_true", help="stream to a native Rerun viewer")
+    p.add_argument("--serve", action="store_true", help="serve the web viewer on 127.0.0.1")
+    p.add_argument("--web-port", type=port, default=WEB_PORT, help="port of the web viewer page")
+    add_config_options(p, RecordingConfig, {"grpc_port": "port of the viewer's gRPC stream"},
+                       types={"grpc_port": port})  # fmt: skip
+
+
+def session_config(args: argparse.Namespace):
+    """The :class:`SessionConfig` of the parsed options."""
+    from dataclasses import fields
+
+    from asktoact.episodes.session import SessionConfig
+
+    return SessionConfig(**{f.name: getattr(args, f.name) for f in fields(SessionConfig)})
+
+
+def check_ports(args: argparse.Namespace) -> None:
+    """With --spawn or --serve, the ports must be free; the error names the port and its flag."""
+    wanted = []
+    if args.serve:
+        wanted = [(args.web_port, "--web-port"), (args.grpc_port, "--grpc-port")]
+    elif args.spawn:
+        wanted = [(args.grpc_port, "--grpc-port")]
+    for number, flag in wanted:
+        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+            try:
+                s.bind(("127.0.0.1", number))
+            except OSError:
+                raise AskToActError(
+                    f"port {number} on 127.0.0.1 is in use: pass {flag} with a free port"
+                ) from None
+
+
+def recording_config(args: argparse.Namespace, path: str | None):
+    """The recording settings, or None when nothing is recorded or viewed."""
+    from asktoact.recording.recorder import RecordingConfig
+
+    if path is None and not (args.spawn or args.serve):
+        return None
+    try:
+        return RecordingConfig(path=path, spawn=args.spawn, serve=args.serve,
+                               grpc_port=args.grpc_port)  # fmt: skip
+    except ValueError as exc:
+        raise AskToActError(str(exc)) from None
+
+
+def start_web(args: argparse.Namespace, runner):
+    """With --serve: the web viewer page (127.0.0.1) on the run's live gRPC stream."""
+    if not args.serve or runner.recorder is None:
+        return None
+    from asktoact.recording.viewer import WebViewerServer
+
+    server = WebViewerServer(runner.recorder.urls["grpc"], web_port=args.web_port).start()
+    atexit.register(server.stop)  # never leave the viewer server behind
+    signal.signal(signal.SIGTERM, _exit_on_sigterm)
+    say(f"web viewer: {server.url}")
+    return server
+
+
+def _exit_on_sigterm(signum, frame):
+    raise SystemExit(128 + signum)
+
+
+def close(runner, web) -> None:
+    """Close the recording and stop the web viewer (after an interruption)."""
+    if runner.recorder is not None:
+        runner.recorder.close()
+    if web is not None:
+        web.stop()
+
+
+def finish(runner, path: str | None, web=None) -> None:
+    """Close the recording, say where it is, and with --serve keep serving until Ctrl-C."""
+    if runner.recorder is None:
+        return
+    runner.recorder.close()
+    if path:
+        size = Path(path).stat().st_size
+        say(f"recording: {path} ({size / 1024:.0f} KiB); view it with `rerun {path}`")
+    if web is not None:
+        say(f"serving {web.url} until Ctrl-C")
+        try:
+            while web.process is not None and web.process.alive():
+                time.sleep(0.5)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            web.stop()
+            say("stopped serving")

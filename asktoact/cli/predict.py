@@ -1,0 +1,45 @@
+"""``ask-to-act predict``: the top-k labels of one command, with their probabilities and the
+top-1/top-2 margin (:func:`asktoact.policy.signals.margin`, the signal the ask policy reads)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from asktoact.base import AskToActError
+from asktoact.cli.args import positive_int
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``predict``."""
+    from asktoact.grounding.models.base import TOP_K
+
+    p = sub.add_parser("predict", help="print the top-k labels of one command")
+    p.add_argument("--model", required=True, metavar="DIR", help="a trained model folder")
+    p.add_argument("text", nargs="+", help="the command, e.g. 'turn a bit left'")
+    p.add_argument("--k", type=positive_int, default=TOP_K, help="how many labels to print")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead")
+    p.set_defaults(func=run_predict)
+
+
+def run_predict(args: argparse.Namespace) -> int:
+    """Print the top-k labels and the margin (as JSON with --json)."""
+    import numpy as np
+
+    from asktoact.grounding.models import load_model
+    from asktoact.policy.signals import margin, top_k
+
+    text = " ".join(args.text)
+    if not text.strip():
+        raise AskToActError("empty command: give the words to classify")
+    clf = load_model(args.model)
+    probs = np.asarray(clf.predict_proba([text])[0], dtype=np.float64)
+    top = [(str(clf.classes_[i]), float(probs[i])) for i in top_k(probs, args.k)]
+    gap = float(margin(probs))
+    if args.json:
+        print(json.dumps({"text": text, "top": [list(t) for t in top], "margin": gap}))
+        return 0
+    for label, prob in top:
+        print(f"{prob:.4f}  {label}")
+    print(f"margin  {gap:.4f}")
+    return 0

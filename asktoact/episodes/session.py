@@ -1,0 +1,98 @@
+"""A live session: the model, agent, world and recorder that ``demo`` and ``run`` put around one
+:class:`~asktoact.episodes.runner.EpisodeRunner`, and the summary of the episodes it ran.
+
+The commands only read options into a :class:`SessionConfig` and print; what is built, from
+which defaults, and how a run's numbers are computed lives here.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+
+from asktoact.base import AskToActError
+from asktoact.episodes.record import EpisodeRecord
+
+VIEW_OFFSET_M = (2.5, 4.5)
+"""Where the 3D view opens, relative to the start pose (x, y in metres): ahead and to the side
+of the robot, so the start room and the hallway it faces are both in view."""
+
+
+@dataclass
+class SessionConfig:
+    """What a live session is made of; every field is an option of ``demo`` and ``run``."""
+
+    model: str | None = None  # model folder; None: the cached demo model (demo only)
+    policy: str | None = None  # policy.json of `ask-to-act eval`; None: a margin threshold
+    tau: float | None = None  # ask threshold, overrides the policy's
+    mechanism: str | None = None  # prune | rerun, overrides the policy's
+    world: str = "main"  # registered world name or a spec .toml path
+    start: str | None = None  # start place or room; None: the world's default start
+    seed: int = 0  # reset seed of every episode (the runner's)
+    size: str = "160x120"  # camera frame size WxH
+
+    def frame_size(self) -> tuple[int, int]:
+        """(width, height) of ``size``; a clear error when it is not WxH."""
+        try:
+            w, h = (int(v) for v in self.size.lower().split("x"))
+        except ValueError:
+            raise AskToActError(f"--size must look like 160x120, got {self.size!r}") from None
+        if w < 1 or h < 1:
+            raise AskToActError(f"--size needs a positive width and height, got {self.size!r}")
+        return w, h
+
+
+def open_session(cfg: SessionConfig, answers, recording=None, log: Callable = print):
+    """(runner, start): model, agent, env (reset at the start) and recorder, wired together.
+
+    ``recording`` is a :class:`~asktoact.recording.recorder.RecordingConfig` or None; its
+    ``focus`` is set from the start pose when it has none."""
+    from dataclasses import replace
+
+    from asktoact.episodes.demo import load_or_demo_model, make_agent
+    from asktoact.episodes.runner import EpisodeRunner, RunnerConfig
+    from asktoact.sim import SimConfig, make_env
+
+    model = load_or_demo_model(cfg.model, log=log)
+    try:
+        agent = make_agent(cfg.policy, cfg.tau, cfg.mechanism)
+        w, h = cfg.frame_size()
+        env = make_env(cfg.world, config=SimConfig(width=w, height=h))
+    except ValueError as exc:
+        raise AskToActError(str(exc)) from None
+    start = cfg.start or env.world.default_start
+    env.reset(seed=cfg.seed, options={"start": start})
+    recorder = None
+    if recording is not None:
+        from asktoact.recording.recorder import Recorder
+
+        if recording.focus is None:
+            focus = (env.pose["x"] + VIEW_OFFSET_M[0], env.pose["y"] + VIEW_OFFSET_M[1])
+            recording = replace(recording, focus=focus)
+        recorder = Recorder(recording)
+    runner = EpisodeRunner(model, agent, env, answers, recorder, RunnerConfig(seed=cfg.seed))
+    return runner, start
+
+
+def run_summary(records: Sequence[EpisodeRecord], wall_seconds: float) -> dict:
+    """Accuracy (over records with a gold label), ask rate, execution statuses and wall time."""
+    n = len(records)
+    if n == 0:
+        raise AskToActError("no episodes ran")
+    scored = [r for r in records if r.correct is not None]
+    accuracy = sum(r.correct for r in scored) / len(scored) if scored else None
+    return {
+        "episodes": n,
+        "accuracy": None if accuracy is None else round(accuracy, 4),
+        "scored_episodes": len(scored),
+        "ask_rate": round(sum(r.asked for r in records) / n, 4),
+        "status": dict(Counter(r.status for r in records)),
+        "wall_seconds": round(wall_seconds, 2),
+        "seconds_per_episode": round(wall_seconds / n, 4),
+    }
+
+
+def session_settings(cfg: SessionConfig, **more) -> dict:
+    """The settings that made a run, for its output's metadata (the seed among them)."""
+    return {**asdict(cfg), **more}
