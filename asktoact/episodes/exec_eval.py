@@ -9,6 +9,15 @@ label's: position within ``position_tol_m``, heading within ``heading_tol_deg``,
 taken by both or by neither. So physically equivalent labels count ("turn to face east" when
 facing north = "turn right 90 degrees"), near misses ("move forward 3 feet" for 2 feet) are told
 apart from gross errors, and label accuracy sits beside execution success, per action kind.
+
+That pose match alone is the *lenient* score (``success``). The *strict* score
+(``strict_success``, :func:`strict_match`) also requires what a reviewer would: the same status
+class as gold (``ok`` vs not ``ok``: a move blocked at a wall is not matched by ``stop``); a
+prediction that did not move is credited only when the gold label intended no motion (an
+unresolved or blocked gold is not matched by standing still); and photos compared by the pose at
+which each was taken, in order (not "a photo somewhere in the compound"). A prediction with the
+gold label itself executes identically and always counts. Both scores are reported, on all rows
+and on the rows whose gold label executes ``ok``, overall and per action kind.
 """
 
 from __future__ import annotations
@@ -71,15 +80,28 @@ def kind_of(label: str) -> str:
     return kind if kind in KINDS else "other"
 
 
+MOTION_KINDS = ("turn", "face", "move", "goto")
+
+
+def intends_motion(label: str) -> bool:
+    """Whether the label asks the robot to move at all (a turn, face, move or goto action)."""
+    from asktoact.grounding.labels import actions_of
+
+    return any(a.kind in MOTION_KINDS for a in actions_of(label))
+
+
 def run_from(env, pose: dict, label: str) -> dict:
-    """Execute ``label`` from ``pose``: end pose, status and whether a photo was taken."""
+    """Execute ``label`` from ``pose``: start and end pose, status, whether a photo was taken
+    and the pose at which each photo was taken (in order)."""
     env.reset(options={"pose": pose})
     result = env.execute(label)
-    photo = any(
-        a.action.get("kind") == "photo" and a.status in ("ok", "unsupported")
+    shots = [
+        _pose_json(a.start_pose)
         for a in result.actions
-    )
-    return {"status": result.status, "end_pose": result.end_pose, "photo": photo}
+        if a.action.get("kind") == "photo" and a.status in ("ok", "unsupported")
+    ]
+    return {"status": result.status, "start_pose": _pose_json(result.start_pose),
+            "end_pose": result.end_pose, "photo": bool(shots), "photo_poses": shots}  # fmt: skip
 
 
 def placeable_pose(env, pose: dict) -> tuple[dict, float]:
@@ -113,6 +135,39 @@ def compare(pred: dict, gold: dict, cfg: ExecEvalConfig) -> dict:
             "same_photo": same_photo, "success": success, "verdict": verdict}  # fmt: skip
 
 
+def _pose_error(a: dict, b: dict) -> tuple[float, float]:
+    pos = math.hypot(a["x"] - b["x"], a["y"] - b["y"])
+    return pos, abs((a["yaw_deg"] - b["yaw_deg"] + 180.0) % 360.0 - 180.0)
+
+
+def _within(a: dict, b: dict, cfg: ExecEvalConfig) -> bool:
+    pos, yaw = _pose_error(a, b)
+    return pos <= cfg.position_tol_m and yaw <= cfg.heading_tol_deg
+
+
+def strict_match(pred: dict, gold: dict, pred_label: str, gold_label: str,
+                 cfg: ExecEvalConfig) -> dict:  # fmt: skip
+    """The strict verdict (module doc): status class, motion and photo poses, then end pose.
+
+    Returns ``strict_success`` and ``strict_reason`` (``same label``, ``status class``, ``did
+    not move``, ``photo poses``, ``end pose`` or ``match``)."""
+    if pred_label == gold_label:
+        return {"strict_success": True, "strict_reason": "same label"}
+    if (pred["status"] == "ok") != (gold["status"] == "ok"):
+        return {"strict_success": False, "strict_reason": "status class"}
+    still = _within(pred.get("start_pose") or pred["end_pose"], pred["end_pose"], cfg)
+    if still and intends_motion(gold_label):
+        return {"strict_success": False, "strict_reason": "did not move"}
+    shots_p, shots_g = pred.get("photo_poses", []), gold.get("photo_poses", [])
+    if len(shots_p) != len(shots_g) or not all(
+        _within(a, b, cfg) for a, b in zip(shots_p, shots_g, strict=True)
+    ):
+        return {"strict_success": False, "strict_reason": "photo poses"}
+    if not _within(pred["end_pose"], gold["end_pose"], cfg):
+        return {"strict_success": False, "strict_reason": "end pose"}
+    return {"strict_success": True, "strict_reason": "match"}
+
+
 def _pose_json(p: dict) -> dict:
     return {k: round(float(v), 4) for k, v in p.items()}
 
@@ -130,10 +185,11 @@ def evaluate_one(env, ep: EpisodeRecord, pose: dict, cfg: ExecEvalConfig) -> dic
     for key, label in labels.items():
         r = runs[key]
         entry = {"label": label, "status": r["status"], "end_pose": _pose_json(r["end_pose"]),
-                 "photo": r["photo"]}  # fmt: skip
+                 "photo": r["photo"], "photo_poses": r.get("photo_poses", [])}  # fmt: skip
         if key != "gold":
             entry["label_correct"] = label == ep.gold_label
             entry.update(compare(r, runs["gold"], cfg))
+            entry.update(strict_match(r, runs["gold"], label, ep.gold_label, cfg))
         out[key] = entry
     return out
 
@@ -244,10 +300,19 @@ def _policy_stats(rows: list[dict], key: str) -> dict:
     for r in rows:
         verdicts[r[key]["verdict"]] += 1
     wrong = [r for r in rows if not r[key]["label_correct"]]
+    strict = [r[key].get("strict_success") for r in rows]
+    reasons = defaultdict(int)
+    for r in rows:
+        if r[key].get("success") and not r[key].get("strict_success"):
+            reasons[r[key].get("strict_reason")] += 1  # what the strict score took away
     return {
         "rows": n,
         "label_accuracy": round(sum(r[key]["label_correct"] for r in rows) / n, 4),
         "exec_success": round(verdicts["success"] / n, 4),
+        "exec_success_strict": round(sum(bool(s) for s in strict) / n, 4)
+        if all(s is not None for s in strict)
+        else None,
+        "lenient_not_strict": dict(sorted(reasons.items())),
         "near_miss": round(verdicts["near"] / n, 4),
         "gross_error": round(verdicts["gross"] / n, 4),
         "wrong_label_but_success": sum(r[key]["success"] for r in wrong),
@@ -307,6 +372,16 @@ def format_exec_summary(summary: dict) -> str:
         lines.append(line(name, "all", s))
         for kind, ks in s["by_kind"].items():
             lines.append(line("", kind, ks))
+    lines.append("strict scoring (same status class, no credit for standing still when gold "
+                 "moves, photo poses): exec ok lenient -> strict")  # fmt: skip
+    for name in POLICIES:
+        s = summary[name]
+        if s.get("rows") and s.get("exec_success_strict") is not None:
+            ok = s["gold_ok_rows"]
+            lines.append(f"{name:<11} all rows {100 * s['exec_success']:.1f}% -> "
+                         f"{100 * s['exec_success_strict']:.1f}%; gold-ok rows "
+                         f"{100 * ok.get('exec_success', 0):.1f}% -> "
+                         f"{100 * (ok.get('exec_success_strict') or 0):.1f}%")  # fmt: skip
     if "wall_seconds" in summary:
         lines.append(
             f"wall {summary['wall_seconds']:.1f} s ({summary['pose_seconds']:.1f} s for "
