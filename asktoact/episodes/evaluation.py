@@ -21,6 +21,7 @@ from asktoact.base import ArtifactError, write_json
 from asktoact.episodes.distributions import write_distributions
 from asktoact.episodes.record import EPISODES_FILE, EpisodeRecord, write_episodes
 from asktoact.grounding.data import SPLITS, load_splits
+from asktoact.grounding.observations import observation_key, observe_splits, row_images
 from asktoact.policy import AskToAct, QuestionTyper, ThresholdPolicy, oracle_answer, save_policy
 from asktoact.policy.ask import (
     ASK_POLICIES,
@@ -119,35 +120,42 @@ class MemoModel:
     def __init__(self, model):
         self.model = model
         self.classes_ = list(model.classes_)
-        self._memo: dict[str, np.ndarray] = {}
+        self._memo: dict[tuple, np.ndarray] = {}
 
     def predict_proba(self, instructions, images=None) -> np.ndarray:
-        """Raw softmax probabilities, one batch for the texts not seen before."""
+        """Raw softmax probabilities, one batch for the (text, observation) pairs not seen
+        before; a multimodal model's observation is part of the key (issue 13)."""
         texts = [str(t) for t in instructions]
-        missing = list(dict.fromkeys(t for t in texts if t not in self._memo))
+        obs = list(images) if images is not None else [None] * len(texts)
+        keys = [(t, observation_key(o)) for t, o in zip(texts, obs, strict=True)]
+        missing = list({k: i for i, k in enumerate(keys) if k not in self._memo}.values())
         if missing:
-            probs = np.asarray(self.model.predict_proba(missing), dtype=np.float64)
-            self._memo.update(zip(missing, probs, strict=True))
+            imgs = [obs[i] for i in missing] if images is not None else None
+            probs = self.model.predict_proba([texts[i] for i in missing], images=imgs)
+            probs = np.asarray(probs, dtype=np.float64)
+            self._memo.update(zip([keys[i] for i in missing], probs, strict=True))
         if not texts:
             return np.zeros((0, len(self.classes_)))
-        return np.stack([self._memo[t] for t in texts])
+        return np.stack([self._memo[k] for k in keys])
 
 
 def score_rows(model, rows: list[dict]) -> Scored:
     """The model's raw softmax probabilities for each row's instruction."""
     if not rows:
         raise ArtifactError("the split to evaluate has no rows")
-    return Scored(
-        rows, np.asarray(model.predict_proba([r["instruction"] for r in rows]), dtype=np.float64)
-    )
+    probs = model.predict_proba([r["instruction"] for r in rows], images=row_images(rows))
+    return Scored(rows, np.asarray(probs, dtype=np.float64))
 
 
-def _rerun_table(model, texts: list[str]) -> dict[str, np.ndarray]:
-    """Probabilities for each distinct clarified instruction, in one batch."""
-    unique = sorted(set(texts))
+def _rerun_table(model, texts: list[str], images=None) -> dict[tuple, np.ndarray]:
+    """Probabilities for each distinct (clarified instruction, observation), in one batch."""
+    obs = list(images) if images is not None else [None] * len(texts)
+    unique = {(t, observation_key(o)): (t, o) for t, o in zip(texts, obs, strict=True)}
     if not unique:
         return {}
-    probs = np.asarray(model.predict_proba(unique), dtype=np.float64)
+    pairs = list(unique.values())
+    imgs = [o for _, o in pairs] if images is not None else None
+    probs = np.asarray(model.predict_proba([t for t, _ in pairs], images=imgs), dtype=np.float64)
     return dict(zip(unique, probs, strict=True))
 
 
@@ -170,10 +178,13 @@ def resolve_all(agent: AskToAct, model, scored: Scored, decisions: list, answer=
     texts = []
     if agent.mechanism == "rerun":
         texts = [agent.clarified_instruction(d, a) for d, a in zip(decisions, answers, strict=True)]
-    table = _rerun_table(model, [t for t in texts if t])
+    obs = row_images(scored.rows) or [None] * len(scored.rows)
+    asked = [(t, o) for t, o in zip(texts, obs, strict=False) if t]  # texts: [] unless rerun
+    table = _rerun_table(model, [t for t, _ in asked], [o for _, o in asked])
+    keys = [observation_key(o) for o in obs]
     return [
-        agent.resolve(d, a, rerun=table.__getitem__)
-        for d, a in zip(decisions, answers, strict=True)
+        agent.resolve(d, a, rerun=lambda t, k=k: table[(t, k)])
+        for d, a, k in zip(decisions, answers, keys, strict=True)
     ]
 
 
@@ -331,7 +342,7 @@ def evaluate(cfg: EvalConfig, out_dir: str | Path, *, log=print) -> dict:
     out = Path(out_dir)
     model, info = MemoModel(load_model(cfg.model)), _model_info(cfg.model)
     classes = [str(c) for c in model.classes_]
-    splits = load_splits(cfg.data, seed=cfg.seed)
+    splits = observe_splits(model, load_splits(cfg.data, seed=cfg.seed), log=log)
     log(
         f"scoring {len(splits['validation'])} validation and {len(splits[cfg.split])} {cfg.split} rows"
     )

@@ -24,6 +24,14 @@ MODELS: dict[str, tuple[str, str, str]] = {
         "TransformerClassifier",
         "TransformerConfig",
     ),
+    # multimodal (issue 13): TF-IDF + frozen image embedding; late fusion of a fine-tuned
+    # text encoder with a frozen image embedding (paper IV-D)
+    "tfidf_image": (
+        "asktoact.grounding.models.tfidf_image",
+        "TfidfImageClassifier",
+        "TfidfImageConfig",
+    ),
+    "fusion": ("asktoact.grounding.models.fusion", "FusionClassifier", "FusionConfig"),
 }
 
 __all__ = ["MODELS", "TextClassifier", "augment_rows", "evaluate", "load_model", "make_model"]

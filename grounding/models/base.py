@@ -137,7 +137,9 @@ def evaluate(clf: TextClassifier, rows: Sequence[dict]) -> dict:
     """Top-1 and top-5 accuracy of ``clf`` on rows, and the share of gold labels it knows."""
     if not rows:
         return {"n": 0, "accuracy": None, "top5": None, "label_coverage": None}
-    probs = clf.predict_proba([r["instruction"] for r in rows])
+    # rows may carry a frame record (multimodal models, issue 13); text models ignore it
+    images = [r.get("frame") for r in rows] if any("frame" in r for r in rows) else None
+    probs = clf.predict_proba([r["instruction"] for r in rows], images=images)
     gold = label_indices(clf.classes_, [r["label"] for r in rows])
     return {
         "n": len(rows),

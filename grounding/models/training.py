@@ -16,6 +16,7 @@ from asktoact.base import write_json
 from asktoact.grounding.labels import PAPER_SLOTS, SLOTS
 from asktoact.grounding.models import make_model
 from asktoact.grounding.models.base import TextClassifier, augment_rows, evaluate
+from asktoact.grounding.observations import observe_splits
 
 METRICS = "metrics.json"
 AUG_SLOTS = {"paper": PAPER_SLOTS, "open-target": SLOTS}
@@ -80,8 +81,11 @@ def train_and_save(
         clf.log = log
     rows = prepare_rows(splits, clar_aug, seed, protocol)
     n_aug = sum(1 for r in rows["train"] if "clarification" in r)
+    # multimodal / context models (issue 13): frames and gold contexts to fit on; scored rows
+    # then get the model's own predicted previous labels, as at test time
+    rows = observe_splits(clf, rows, context_from=splits, predicted=False, log=log)
     seconds = fit_timed(clf, rows["train"], rows.get("validation") or None)
-    metrics = score_splits(clf, rows)
+    metrics = score_splits(clf, observe_splits(clf, rows, context_from=splits))
     clf.save(out)
     metrics.update(
         {
