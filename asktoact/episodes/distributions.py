@@ -13,13 +13,16 @@ in the same folder, then a rename) holding:
   typed from the leading pair, the oracle's answer, the run's mechanism);
 - ``<split>/first_rows`` and ``<split>/first_probs``: for rows where the SCOUT wizard asked, the
   row index and the model's probabilities on the commander's *first* command (the text the
-  wizard saw when it decided to ask; the row's instruction is the command after the exchange).
+  wizard saw when it decided to ask; the row's instruction is the command after the exchange);
+  ``<split>/first_commands`` and ``<split>/wizard_questions`` (empty where the wizard did not ask);
+- ``train_counts``: training rows of each label (C,), for the label-frequency buckets.
 """
 
 from __future__ import annotations
 
 import os
 import tempfile
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,7 +33,8 @@ from asktoact.base import ArtifactError
 DISTRIBUTIONS_FILE = "distributions.npz"
 SCHEMA = 1
 _FIELDS = ("ids", "golds", "instructions", "groups", "wizard_asked", "probs", "correct_now",
-           "correct_if_asked", "first_rows", "first_probs")  # fmt: skip
+           "correct_if_asked", "first_rows", "first_probs", "first_commands",
+           "wizard_questions")  # fmt: skip
 
 
 @dataclass
@@ -47,6 +51,8 @@ class SplitDistributions:
     correct_if_asked: np.ndarray
     first_rows: np.ndarray
     first_probs: np.ndarray
+    first_commands: np.ndarray
+    wizard_questions: np.ndarray
 
     def __len__(self) -> int:
         return len(self.ids)
@@ -60,6 +66,7 @@ class RunDistributions:
     splits: dict[str, SplitDistributions]
     mechanism: str
     path: Path
+    train_counts: np.ndarray
 
 
 def _text(values) -> np.ndarray:
@@ -83,13 +90,18 @@ def _split_arrays(model, scored, outcome: tuple[np.ndarray, np.ndarray]) -> dict
         "correct_now": np.asarray(outcome[0], dtype=bool),
         "correct_if_asked": np.asarray(outcome[1], dtype=bool),
         "first_rows": np.array(first, dtype=np.int64), "first_probs": first_probs,
+        "first_commands": _text(r.get("first_command") or "" for r in rows),
+        "wizard_questions": _text(r.get("wizard_question") or "" for r in rows),
     }  # fmt: skip
 
 
-def write_distributions(out_dir, model, classes, splits: dict, mechanism: str) -> Path:
+def write_distributions(out_dir, model, classes, splits: dict, mechanism: str,
+                        train_labels=()) -> Path:  # fmt: skip
     """Write ``distributions.npz``; ``splits`` maps a split name to (Scored, (now, if_asked))."""
+    counts = Counter(str(t) for t in train_labels)
     arrays = {"schema": np.array(SCHEMA), "classes": _text(classes),
-              "mechanism": np.array(str(mechanism))}  # fmt: skip
+              "mechanism": np.array(str(mechanism)),
+              "train_counts": np.array([counts.get(c, 0) for c in classes], dtype=np.int64)}  # fmt: skip
     for name, (scored, outcome) in splits.items():
         for key, value in _split_arrays(model, scored, outcome).items():
             arrays[f"{name}/{key}"] = value
@@ -125,6 +137,6 @@ def load_distributions(run_dir: str | Path) -> RunDistributions:
                     fields[key] = p / np.maximum(p.sum(axis=1, keepdims=True), 1e-300)
                 splits[name] = SplitDistributions(**fields)
             return RunDistributions([str(c) for c in data["classes"]], splits,
-                                    str(data["mechanism"]), path)  # fmt: skip
+                                    str(data["mechanism"]), path, data["train_counts"])  # fmt: skip
     except (OSError, KeyError, ValueError) as exc:
         raise ArtifactError(f"cannot read {path}: {exc}") from None

@@ -352,7 +352,8 @@ def evaluate(cfg: EvalConfig, out_dir: str | Path, *, log=print) -> dict:
     answer, source = make_answerer(cfg, classes), answer_source(cfg)
     now, if_asked = counterfactual(probe, model, val, classes, answer)
     write_distributions(out, model, classes, {"validation": (val, (now, if_asked)),
-                        "test": (test, counterfactual(probe, model, test, classes))}, cfg.mechanism)  # fmt: skip
+                        "test": (test, counterfactual(probe, model, test, classes, answer))}, cfg.mechanism,
+                        train_labels=[r["label"] for r in splits["train"]])  # fmt: skip
     calib = Calibration.fit(cfg.calibration, val.probs, gold_index(val.golds, classes))
     # The ranking (top-k, question, pruning) is the same under temperature scaling; the policy
     # reads the calibrated probabilities, and the saved agent applies the same scaling itself.

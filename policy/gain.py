@@ -1,0 +1,217 @@
+"""The expected-gain ask rule, and the slot questions it (and the conformal policy) choose.
+
+For one probability vector p over the label vocabulary and one question about slot s, the answer
+splits the labels into groups by their value of s (labels without the slot form their own
+group, the oracle's ``no value``). If the answer prunes to the most probable label of its group,
+the expected accuracy after asking is ``sum_v max_{y: s(y) = v} p_y`` (each group is answered
+with probability sum_{y in v} p_y and is then right with probability max / sum), so
+
+    gain(s) = sum_v max_{y: s(y) = v} p_y  -  max_y p_y  >= 0
+
+is the expected accuracy the question buys, when p is calibrated. The rule asks the slot with
+the largest gain when that gain exceeds lambda (J charges every question lambda, so lambda =
+0.02 is the Bayes decision for J on calibrated probabilities), and resolves by pruning over
+every label in the vocabulary, not only the top-5.
+
+Questions follow the evaluation's protocol (policy/questions.py): the ``paper`` protocol asks
+its open slots (direction, angle, distance, traversal, image, confirmation) and never an open
+target; a target is asked as the closed choice between the two most probable named places,
+answered with one of them or "neither" (three groups). ``open-target`` also asks the target as
+an open slot. :func:`best_question` with a subset of labels (``members``) is the conformal
+policy's question: the gain computed within its prediction set.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from asktoact.grounding.labels import SLOTS
+from asktoact.policy.mechanisms import label_attributes
+from asktoact.policy.oracle import NEITHER, NO_VALUE, oracle_answer
+from asktoact.policy.questions import (
+    OPEN_TARGET,
+    PAPER,
+    PROTOCOL_SLOTS,
+    SLOT_TYPES,
+    Question,
+    check_protocol,
+    question_text,
+)
+
+ABSENT = 0  # value id of "the label has no value for this slot"
+
+
+@dataclass(frozen=True)
+class SlotIndex:
+    """Per slot, an integer value id for every label of the vocabulary (0: slot absent)."""
+
+    classes: tuple[str, ...]
+    values: dict[str, tuple[str, ...]]  # slot -> its values; value id i + 1 is values[i]
+    ids: dict[str, np.ndarray]  # slot -> (C,) value ids
+    protocol: str
+
+    @classmethod
+    def build(cls, classes: Sequence[str], protocol: str = PAPER) -> SlotIndex:
+        """Index the vocabulary's slot values once (labels repeat in every episode)."""
+        check_protocol(protocol)
+        attrs = [label_attributes(c) for c in classes]
+        values, ids = {}, {}
+        for slot in SLOTS:
+            vals = tuple(sorted({a[slot] for a in attrs if slot in a}))
+            pos = {v: i + 1 for i, v in enumerate(vals)}
+            values[slot] = vals
+            ids[slot] = np.array([pos.get(a.get(slot), ABSENT) for a in attrs], dtype=np.int64)
+        return cls(tuple(classes), values, ids, protocol)
+
+    @property
+    def open_slots(self) -> tuple[str, ...]:
+        """The slots the protocol asks as open questions."""
+        return PROTOCOL_SLOTS[self.protocol]
+
+    def value_id(self, slot: str, value: str | None) -> int:
+        """The id of an answer value (``no value``: ABSENT; a value no label has: -1)."""
+        if value is None or value == NO_VALUE:
+            return ABSENT
+        try:
+            return self.values[slot].index(value) + 1
+        except ValueError:
+            return -1
+
+
+@dataclass(frozen=True)
+class SlotQuestion:
+    """A question chosen by gain: an open slot, a closed target choice, or a confirmation."""
+
+    slot: str
+    gain: float
+    options: tuple[str, ...] = ()  # the closed choice's places
+    proposed: str | None = None  # a confirmation's proposed label (no slot splits the labels)
+
+    @property
+    def closed(self) -> bool:
+        """A choice between offered places, answered with one of them or "neither"."""
+        return bool(self.options) and self.proposed is None
+
+    def question(self, top_label: str) -> Question:
+        """The :class:`Question` object (for the oracle, the episode record and a person)."""
+        if self.proposed is not None:
+            return Question("confirmation", "confirmation", f"Do you want me to {self.proposed}?",
+                            ("yes", "no"), self.proposed)  # fmt: skip
+        if self.closed:
+            text = "Should I go to the " + " or the ".join(self.options) + "?"
+            return Question("confirmation", self.slot, text, self.options, closed=True)
+        qtype = SLOT_TYPES[self.slot]
+        return Question(qtype, self.slot, question_text(qtype, (), top_label))
+
+
+def _group_max(p: np.ndarray, ids: np.ndarray) -> np.ndarray:
+    """Largest probability within each value id (ids >= 0)."""
+    out = np.zeros(int(ids.max()) + 1 if len(ids) else 1)
+    np.maximum.at(out, ids, p)
+    return out
+
+
+def _closed_target(p: np.ndarray, ids: np.ndarray, top: float) -> tuple[float, tuple[int, ...]]:
+    """Gain of the choice between the two most probable targets (and which targets)."""
+    best = _group_max(p, ids)
+    named = np.argsort(-best[1:], kind="stable")[:2] + 1  # value ids of targets, ABSENT excluded
+    named = tuple(int(t) for t in named if best[t] > 0)
+    if len(named) < 2:
+        return 0.0, named
+    rest = p[~np.isin(ids, named)]
+    return float(best[list(named)].sum() + (rest.max() if len(rest) else 0.0) - top), named
+
+
+def slot_gains(p: np.ndarray, index: SlotIndex, members: np.ndarray | None = None) -> dict:
+    """gain(s) for every question the protocol allows, within ``members`` (default: all labels).
+
+    Returns ``{slot: (gain, options)}``; options name the closed target choice's places.
+    """
+    p = np.asarray(p, dtype=np.float64)
+    idx = np.arange(len(p)) if members is None else np.asarray(members, dtype=np.int64)
+    q = p[idx]
+    top = float(q.max()) if len(q) else 0.0
+    out = {}
+    for slot in index.open_slots:
+        out[slot] = (float(_group_max(q, index.ids[slot][idx]).sum() - top), ())
+    if index.protocol == PAPER:
+        gain, named = _closed_target(q, index.ids["target"][idx], top)
+        out["target"] = (gain, tuple(index.values["target"][t - 1] for t in named))
+    return out
+
+
+def best_question(
+    p: np.ndarray, index: SlotIndex, members: np.ndarray | None = None
+) -> SlotQuestion:
+    """The question with the largest gain (ties to the SLOTS order); a confirmation of the most
+    probable member when no question separates the labels (every gain is zero)."""
+    gains = slot_gains(p, index, members)
+    slot = max(gains, key=lambda s: gains[s][0] - 1e-12 * SLOTS.index(s))
+    gain, options = gains[slot]
+    if gain <= 1e-12:
+        idx = np.arange(len(p)) if members is None else np.asarray(members)
+        top = int(idx[np.argmax(np.asarray(p)[idx])])
+        return SlotQuestion("confirmation", 0.0, proposed=index.classes[top])
+    return SlotQuestion(slot, gain, options)
+
+
+def compatible_mask(question: SlotQuestion, answer: str | None, index: SlotIndex) -> np.ndarray:
+    """(C,) labels that agree with ``answer`` to ``question`` (all of them for no answer)."""
+    n = len(index.classes)
+    if answer is None:
+        return np.ones(n, dtype=bool)
+    if question.proposed is not None:
+        is_proposed = np.array([c == question.proposed for c in index.classes])
+        return is_proposed if answer == "yes" else ~is_proposed
+    ids = index.ids[question.slot]
+    if question.closed and answer == NEITHER:
+        offered = [index.value_id(question.slot, o) for o in question.options]
+        return ~np.isin(ids, offered)
+    return ids == index.value_id(question.slot, answer)
+
+
+def resolve(p: np.ndarray, question: SlotQuestion, answer: str | None, index: SlotIndex,
+            members: np.ndarray | None = None) -> int:  # fmt: skip
+    """The most probable label (among ``members``) compatible with the answer; the most probable
+    member when none is (the answer named a value outside the labels considered)."""
+    p = np.asarray(p, dtype=np.float64)
+    keep = np.zeros(len(p), dtype=bool)
+    keep[np.arange(len(p)) if members is None else np.asarray(members, dtype=np.int64)] = True
+    ok = keep & compatible_mask(question, answer, index)
+    pool = ok if ok.any() else keep
+    return int(np.flatnonzero(pool)[np.argmax(p[pool])])
+
+
+def oracle_resolve(p, question: SlotQuestion, gold: str, index: SlotIndex, members=None) -> int:
+    """Ask ``question``, take the oracle's answer for ``gold``, prune: the final label index."""
+    top_label = index.classes[int(np.argmax(p))]
+    return resolve(p, question, oracle_answer(question.question(top_label), gold), index, members)
+
+
+@dataclass
+class GainDecisions:
+    """Per row: the largest gain, the question that has it, and the outcome of asking it."""
+
+    gain: np.ndarray  # (N,)
+    questions: list[SlotQuestion]
+    correct_if_asked: np.ndarray  # (N,) bool: the oracle's answer, then full-vocabulary pruning
+    finals: np.ndarray  # (N,) label index after asking
+
+
+def gain_decisions(probs: np.ndarray, golds: Sequence[str], index: SlotIndex) -> GainDecisions:
+    """Gains, chosen questions and one-question outcomes for every row."""
+    questions, finals = [], []
+    for p, gold in zip(np.asarray(probs), golds, strict=True):
+        q = best_question(p, index)
+        questions.append(q)
+        finals.append(oracle_resolve(p, q, gold, index))
+    finals = np.array(finals, dtype=np.int64)
+    right = np.array([index.classes[f] == g for f, g in zip(finals, golds, strict=True)])
+    return GainDecisions(np.array([q.gain for q in questions]), questions, right, finals)
+
+
+__all__ = ["OPEN_TARGET", "PAPER", "SlotIndex", "SlotQuestion", "best_question", "gain_decisions",
+           "oracle_resolve", "resolve", "slot_gains"]  # fmt: skip
