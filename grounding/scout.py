@@ -9,12 +9,13 @@ to the clarified command), so "move forward" / "How far?" / "ten feet" yields on
 DM->RN ``continue`` rows that extend a translation ("turn 180, " + "photo") join its label.
 
 The command-time frame is the latest iSCOUT ``IMAGE`` row at or before the command; rows with
-none are dropped, like the paper's file-name filter. Malformed rows are skipped and counted.
+none are dropped, like the paper's file-name filter. Nothing is dropped without a word: every
+skipped row, file or trial is counted by reason with its first ``file:line`` examples
+(:mod:`asktoact.grounding.tsv`), in ``stats.json`` and on stderr.
 """
 
 from __future__ import annotations
 
-import csv
 import random
 import re
 from collections import Counter
@@ -23,6 +24,7 @@ from pathlib import Path
 
 from asktoact.base import CorpusError
 from asktoact.grounding.labels import parse_label
+from asktoact.grounding.tsv import SkipLog, note, read_tsv
 
 SCOUT_ROOT_ENV = "SCOUT_ROOT"  # the environment variable that names the corpus root
 DIALOGUE_DIR = Path("data/dialogue-structure/tab-delimited")
@@ -49,6 +51,7 @@ class Utterance:
     rel: str
     relation: str
     order: int
+    line: int = 0  # line in its file, for skip reports
 
 
 def clean_text(text: str) -> str:
@@ -64,41 +67,56 @@ def _strip_quotes(text: str) -> str:
     return text.replace("\t", " ").strip()
 
 
+DIALOGUE_COLUMNS = ("id", "stream", "text", "tu", "rel", "ant")
+"""Header names a dialogue-structure file must have (``rel`` and ``ant`` swapped, as above)."""
+ISCOUT_COLUMNS = ("id", "stream", "text")
+
+
 def read_dialogue(path: Path, counts: Counter) -> list[Utterance]:
-    """Utterances of one dialogue-structure file; malformed rows counted in ``counts``."""
+    """Utterances of one dialogue-structure file; skipped rows (and a skipped file) counted by
+    reason in ``counts``, with ``file:line`` examples when it is a :class:`SkipLog`."""
+    table = read_tsv(path, DIALOGUE_COLUMNS, counts)
+    if table is None:
+        return []
+    col, rows = table
+    need = max(col[c] for c in DIALOGUE_COLUMNS)
     utterances = []
-    with path.open(encoding="utf-8", errors="replace", newline="") as fh:
-        reader = csv.reader(fh, delimiter="\t", quotechar='"')
-        header = next(reader, None)
-        if not header or header[0].strip().lower() != "id":
-            counts["malformed_files"] += 1
-            return []
-        for order, row in enumerate(reader):
-            if not row or not "".join(row).strip():
-                continue
-            if len(row) < 7 or not row[0].strip() or not row[2].strip():
-                counts["malformed_rows"] += 1
-                continue
-            uid, _time, stream, text, tu, rel, relation = (c.strip() for c in row[:7])
-            utterances.append(Utterance(uid, stream, _strip_quotes(text), tu, rel, relation, order))
+    for order, (line, row) in enumerate(rows):
+        if not row or not "".join(row).strip():
+            continue
+        if len(row) <= need or not row[col["id"]].strip() or not row[col["stream"]].strip():
+            note(counts, "malformed_rows", f"{path.name}:{line}", f"{len(row)} fields")
+            continue
+        uid, stream, text, tu, rel, relation = (row[col[c]].strip() for c in DIALOGUE_COLUMNS)
+        utterances.append(
+            Utterance(uid, stream, _strip_quotes(text), tu, rel, relation, order, line)
+        )
     return utterances
 
 
-def read_frames(path: Path) -> dict[str, str]:
-    """Map each iSCOUT utterance id to the latest ``frameNNN`` at or before it (file order)."""
+def read_frames(path: Path, counts: Counter | None = None) -> dict[str, str]:
+    """Map each iSCOUT utterance id to the latest ``frameNNN`` at or before it (file order);
+    skipped rows counted in ``counts`` like :func:`read_dialogue`'s."""
+    counts = Counter() if counts is None else counts
     frames: dict[str, str] = {}
+    table = read_tsv(path, ISCOUT_COLUMNS, counts)
+    if table is None:
+        return frames
+    col, rows = table
+    need = max(col[c] for c in ISCOUT_COLUMNS)
     latest = None
-    with path.open(encoding="utf-8", errors="replace", newline="") as fh:
-        reader = csv.reader(fh, delimiter="\t", quotechar='"')
-        next(reader, None)
-        for row in reader:
-            if len(row) < 4:
-                continue
-            uid, stream, text = row[0].strip(), row[2].strip(), _strip_quotes(row[3])
-            if stream == "IMAGE" and re.fullmatch(r"frame\d+", text):
-                latest = text
-            elif latest is not None and uid:
-                frames.setdefault(uid, latest)
+    for line, row in rows:
+        if not "".join(row).strip():
+            continue
+        if len(row) <= need:
+            note(counts, "malformed_rows", f"{path.name}:{line}", f"{len(row)} fields")
+            continue
+        uid, stream = row[col["id"]].strip(), row[col["stream"]].strip()
+        text = _strip_quotes(row[col["text"]])
+        if stream == "IMAGE" and re.fullmatch(r"frame\d+", text):
+            latest = text
+        elif latest is not None and uid:
+            frames.setdefault(uid, latest)
     return frames
 
 
@@ -194,9 +212,10 @@ class TrialIndex:
 
 def translation_row(ix: TrialIndex, head: Utterance, counts: Counter) -> dict | None:
     """The row of one ``translation-r-*`` DM->RN utterance, or None (reason counted)."""
+    where = f"{ix.trial}{DIALOGUE_SUFFIX}:{head.line}"
     ants = [(ix.by_id[a], star) for a, star in _antecedents(head.rel) if a in ix.by_id]
     if not ants:
-        counts["no_antecedent"] += 1
+        note(counts, "no_antecedent", where)
         return None
     chain: dict[str, Utterance] = {}
     for ant, star in ants:
@@ -205,11 +224,11 @@ def translation_row(ix: TrialIndex, head: Utterance, counts: Counter) -> dict | 
     instruction_raw = " ".join(u.text for u in ordered if u.stream == "CMD").strip()
     frame = ix.frames.get(_base_id(max((a for a, _ in ants), key=lambda u: u.order).uid))
     if frame is None:
-        counts["no_image"] += 1
+        note(counts, "no_image", where)
         return None
     counts["image_aligned"] += 1
     if not clean_text(instruction_raw):
-        counts["no_instruction"] += 1
+        note(counts, "no_instruction", where)
         return None
     label_raw = " ".join(p.strip() for p in _label_parts(head, ix.followers)).strip()
     commander, experiment = _commander_of(ix.trial)
@@ -287,19 +306,20 @@ def read_corpus(scout_root: str | Path, *, progress: bool = True) -> tuple[list[
     """Every usable SCOUT++-style row of the corpus, and counts of what was read and skipped."""
     from tqdm import tqdm
 
-    counts: Counter = Counter()
+    counts: Counter = SkipLog()
     rows: list[dict] = []
     for trial, dfile, ifile in tqdm(
         _corpus_files(scout_root), desc="reading SCOUT", unit="trial", disable=not progress
     ):
         try:
             utterances = read_dialogue(dfile, counts)
-            frames = read_frames(ifile) if ifile.is_file() else {}
-        except OSError:
-            counts["unreadable_files"] += 1
+            frames = read_frames(ifile, counts) if ifile.is_file() else {}
+        except OSError as exc:
+            note(counts, "unreadable_files", f"{dfile.name} or {ifile.name}", exc.strerror or "")
             continue
         if not frames:
-            counts["trials_without_images"] += 1
+            note(counts, "trials_without_images", ifile.name,
+                 "missing" if not ifile.is_file() else "no IMAGE rows")  # fmt: skip
         counts["trials"] += 1
         rows.extend(trial_rows(trial, utterances, frames, counts))
     return rows, counts
@@ -331,6 +351,33 @@ def split_rows(
     return splits
 
 
+SKIP_REASONS = (
+    "no_image",  # no iSCOUT IMAGE at or before the command (the paper's file-name filter)
+    "no_antecedent",  # a translation whose antecedent id is not in the file
+    "no_instruction",  # its commander text is empty
+    "malformed_rows",  # too few fields, or no id / stream
+    "malformed_files",  # no "id" header: the whole file is skipped
+    "missing_columns",  # a needed column is not in the header: the whole file is skipped
+    "rows_in_skipped_files",  # data lines of the files above
+    "unreadable_files",
+    "trials_without_images",  # no iSCOUT file or no IMAGE row: every row of the trial is no_image
+    "non_utf8_lines",  # read as Windows-1252 (kept, counted)
+    "nul_bytes",  # lines with NUL bytes removed (kept, counted)
+)
+"""Every reason a row, file or trial is skipped or altered, as ``stats.json`` reports them."""
+
+
+def format_skips(stats: dict) -> list[str]:
+    """One line per reason with a non-zero count and its first examples (for stderr)."""
+    examples = stats.get("skipped_examples", {})
+    lines = []
+    for reason, n in stats.get("skipped", {}).items():
+        if n:
+            where = "; ".join(examples.get(reason, []))
+            lines.append(f"skipped {reason}: {n:,}" + (f" (e.g. {where})" if where else ""))
+    return lines
+
+
 def dataset_stats(rows: list[dict], splits: dict[str, list[dict]], counts: Counter) -> dict:
     """The numbers of the paper's Table I and what was skipped, for ``stats.json``."""
     labels = Counter(r["label"] for r in rows)
@@ -347,18 +394,8 @@ def dataset_stats(rows: list[dict], splits: dict[str, list[dict]], counts: Count
         "wizard_asked": asked,
         "wizard_asked_share": round(asked / len(rows), 4) if rows else 0.0,
         "splits": {name: len(part) for name, part in splits.items()},
-        "skipped": {
-            k: counts[k]
-            for k in (
-                "no_image",
-                "no_antecedent",
-                "no_instruction",
-                "malformed_rows",
-                "malformed_files",
-                "unreadable_files",
-                "trials_without_images",
-            )
-        },  # fmt: skip
+        "skipped": {k: counts[k] for k in SKIP_REASONS},
+        "skipped_examples": {k: v for k, v in sorted(getattr(counts, "examples", {}).items())},
         "trials": counts["trials"],
         "top_labels": labels.most_common(20),
     }

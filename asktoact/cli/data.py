@@ -92,8 +92,10 @@ def run_build(args: argparse.Namespace) -> int:
             root, group_by=args.group_by, seed=args.seed, progress=not args.no_progress
         )
     write_splits(args.out, splits, stats)
-    from asktoact.grounding.scout import format_table
+    from asktoact.grounding.scout import format_skips, format_table
 
+    for line in format_skips(stats):  # every skipped row counted, with file:line examples
+        print(line, file=sys.stderr)
     print(format_table(stats))
     print(f"wrote {', '.join(f'{k}.jsonl' for k in splits)} and stats.json to {args.out}")
     return 0
