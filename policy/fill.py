@@ -31,7 +31,7 @@ from asktoact.grounding.labels import (
     parse_label,
 )
 from asktoact.grounding.numbers import parse_number
-from asktoact.policy.oracle import NO_VALUE
+from asktoact.policy.oracle import NEITHER, NO_VALUE
 
 SLOT_KINDS = {
     "direction": ("turn", "face", "move"),
@@ -192,11 +192,12 @@ def question_avoiding(typer, candidates: Sequence[str], stated: Mapping[str, str
 
 def fill_resolve(question, candidates: Sequence[str], answer: str | None, slots=None) -> str:
     """The ``fill`` mechanism's final label for one answered question: every slot the reply
-    named (``slots``; the asked slot's ``answer`` when there are none); a closed choice between
-    named places keeps pruning's reading (its options are the candidates' own values)."""
+    named (``slots``; the asked slot's ``answer`` when there are none). A closed choice between
+    named places keeps pruning's reading when the answer is one of its options or "neither" (the
+    options are the candidates' own values); a person's other place is written in."""
     from asktoact.policy.mechanisms import prune
 
-    if question.closed:
+    if question.closed and (answer in question.options or answer == NEITHER or not slots):
         return prune(candidates, question.slot, answer, None, question.options)
     values = dict(slots or {})
     if answer is not None:

@@ -367,6 +367,18 @@ _AHEAD = re.compile(
 )
 
 
+_NAMED_KIND = re.compile(r"^(\w+)\s+(room|hallway|hall|area|office|closet)$")
+"""One word naming a room ("dragon room"): when no name, alias or near-miss matched, the world
+has no such room; it is not "the room ahead" with a word the resolver does not know."""
+_DESCRIPTIVE = {
+    "next", "other", "adjacent", "this", "that", "current", "nearest", "closest", "near", "far",
+    "farthest", "first", "second", "third", "last", "big", "small", "large", "little", "main",
+    "dark", "open", "empty", "opposite", "same", "left", "right", "front", "back", "side",
+    "middle", "center", "centre", "new", "previous", "starting", "start", "final", "neighboring",
+    "neighbouring", "connecting", "entry", "whole",
+}  # fmt: skip
+
+
 def resolve(graph: PlaceGraph, mode: str, target: str, pose: dict) -> Target | Unresolved:
     """Resolve a goto's ``mode`` and ``target`` (or a face landmark) from the robot's ``pose``."""
     text = normalize_place(target or "")
@@ -386,6 +398,9 @@ def resolve(graph: PlaceGraph, mode: str, target: str, pose: dict) -> Target | U
     if _AHEAD.match(text):
         dist = clear_ahead(graph, pose, pose["yaw_deg"])
         return Target(f"as far as clear ahead, {dist:.2f} m", straight=dist)
+    named = _NAMED_KIND.match(text)
+    if named and named.group(1) not in _DESCRIPTIVE:  # "the dragon room": a name it lacks
+        return Unresolved(f"no {named.group(2)} called {text!r} in {graph.spec.name!r}")
     if re.search(r"\b(doorway|door|opening)\b", text):
         d = pick_doorway(graph, pose, text)
         if d is None:

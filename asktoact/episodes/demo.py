@@ -108,15 +108,22 @@ def load_or_demo_model(model_dir: str | None, log: Callable[[str], None] = print
     return load_model(model_dir)
 
 
+LIVE_MECHANISM = "fill"
+"""The live loop writes a person's answer into the action (policy/fill.py); ``--mechanism
+prune`` or ``rerun`` runs the paper's mechanisms instead."""
+
+
 def make_agent(policy_path: str | None, tau: float | None, mechanism: str | None):
     """The AskToAct agent: from ``policy.json`` when given (``ask-to-act eval`` writes it),
-    else a margin threshold; ``tau`` / ``mechanism`` override either."""
+    else a margin threshold; ``tau`` / ``mechanism`` override either. The mechanism is
+    :data:`LIVE_MECHANISM` unless ``mechanism`` names another."""
     from asktoact.policy import AskToAct, ThresholdPolicy, load_agent
 
     if policy_path is not None:
         agent = load_agent(policy_path)
     else:
-        agent = AskToAct(policy=ThresholdPolicy(DEMO_TAU), mechanism="prune", k=5)
+        agent = AskToAct(policy=ThresholdPolicy(DEMO_TAU), mechanism=LIVE_MECHANISM, k=5)
+    mechanism = mechanism or LIVE_MECHANISM
     # Overrides build new objects with dataclasses.replace, so their
     # __post_init__ validation runs again instead of being bypassed by attribute assignment.
     try:
@@ -162,3 +169,28 @@ def terminal_commands(read: Callable[[str], str] = read_line, write=print) -> It
 def stdin_is_terminal() -> bool:
     """Whether stdin is an interactive terminal."""
     return sys.stdin is not None and sys.stdin.isatty()
+
+
+def live_reject(model, policy_path: str | None, model_dir: str | None = None, seed: int = 42):
+    """The reject option for the live loop: ``reject.json`` beside ``policy.json`` when there is
+    one (``ask-to-act eval`` writes it), else fitted now on the validation split of the data the
+    model was trained on (its ``metrics.json``; the embedded data for the demo model)."""
+    from asktoact.grounding.data import load_splits
+    from asktoact.policy.reject import REJECT_FILE, RejectOption
+
+    if policy_path is not None:
+        folder = Path(policy_path)
+        folder = folder if folder.is_dir() else folder.parent
+        if (folder / REJECT_FILE).is_file():
+            return RejectOption.load(folder)
+    data = "embedded"
+    if model_dir is not None:
+        try:
+            metrics = json.loads((Path(model_dir) / "metrics.json").read_text(encoding="utf-8"))
+            data = str(metrics.get("settings", {}).get("data") or "embedded")
+        except (OSError, ValueError, AttributeError):
+            data = "embedded"
+    splits = load_splits(data, seed=seed)
+    val = [r["instruction"] for r in splits["validation"]]
+    probs = model.predict_proba(val)
+    return RejectOption.fit((r["instruction"] for r in splits["train"]), val, probs)

@@ -52,10 +52,13 @@ class EpisodeRecord:
     question: dict | None = None  # policy.questions.Question.to_dict(): type, slot, text, ...
     answer_text: str | None = None  # the reply's words as given
     answer_value: str | None = None  # the slot value the grammar read from them
+    answer_slots: dict = field(default_factory=dict)  # every slot value the reply named
+    said: list[str] = field(default_factory=list)  # what the robot said back (episodes/dialogue.py)
     index: int | None = None  # position in its run
     protocol: str | None = None  # question protocol: paper | open-target (policy.questions)
     answer_source: str | None = None  # oracle | noisy-oracle | scout (a SCOUT commander) | person
-    status: str | None = None  # execution status (ok | blocked | timeout | unsupported)
+    status: str | None = None  # ok | blocked | timeout | unsupported | unresolved, or nothing
+    # executed: cancelled (the person called it off) | rejected (a command not understood)
     start_pose: dict | None = None
     end_pose: dict | None = None
     sim_seconds: float | None = None
@@ -89,13 +92,17 @@ class EpisodeRecord:
 
     def line(self) -> str:
         """One printed line: command -> asked? question / answer -> action -> status."""
-        if self.asked and self.question:
+        if self.status == "rejected":
+            ask = "reject (not understood)"
+        elif self.asked and self.question:
             said = self.answer_text if self.answer_text else "(no answer)"
-            ask = f"ask: {self.question['text']} / {said!r} -> {self.answer_value}"
+            read = ", ".join(self.answer_slots.values()) if self.answer_slots else self.answer_value
+            ask = f"ask: {self.question['text']} / {said!r} -> {read}"
         else:
             ask = f"act (margin {_num(self.margin)} >= tau {_num(self.tau)})"
         tail = f" -> {self.status}" if self.status is not None else ""
-        return f"[{self.index}] {self.instruction!r} -> {ask} -> {self.final_label!r}{tail}"
+        robot = f" (robot: {' '.join(self.said)})" if self.said else ""
+        return f"[{self.index}] {self.instruction!r} -> {ask}{robot} -> {self.final_label!r}{tail}"
 
 
 def _num(value: float | None) -> str:

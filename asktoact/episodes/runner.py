@@ -28,6 +28,7 @@ from asktoact.episodes.dialogue import (
     read_person_answer,
     rejected_words,
     said_before_acting,
+    unknown_place,
 )
 from asktoact.episodes.record import EpisodeRecord
 from asktoact.grounding.labels import canonicalize
@@ -135,7 +136,9 @@ class EpisodeRunner:
         self, model, agent, env, answers, recorder=None, config: RunnerConfig | None = None,
         reject=None,
     ):  # fmt: skip
-        self.reject = reject  # policy.reject.RejectOption: commands refused as not understood
+        # policy.reject.RejectOption (the live loop's): commands refused as not understood; with
+        # it, a command to a place the world does not have ends unresolved instead of elsewhere.
+        self.reject = reject
         self.model, self.agent, self.env = model, agent, env
         self.answers, self.recorder = answers, recorder
         self.config = config if config is not None else RunnerConfig()
@@ -159,10 +162,33 @@ class EpisodeRunner:
             return None
 
     def _probs(self, text: str, frame: np.ndarray | None) -> np.ndarray:
-        images = (
-            [frame] if frame is not None and getattr(self.model, "uses_images", False) else None
-        )
+        images = self._observation(frame)
         return np.asarray(self.model.predict_proba([text], images=images), dtype=np.float64)[0]
+
+    def _observation(self, frame: np.ndarray | None) -> list[dict] | None:
+        """What a multimodal or context model reads beside the text (issue 13): the rendered
+        command-time frame, the pose and room, and the previous command with the label the robot
+        really executed; None for a text model."""
+        m = self.model
+        if not (getattr(m, "uses_images", False) or getattr(m, "uses_context", False)):
+            return None
+        image = frame if getattr(m, "uses_images", False) else None
+        obs = {"path": None, "image": image, "pose": self.env.pose, "room": self.env.room()}
+        if getattr(m, "uses_context", False):
+            obs["context"] = dict(getattr(self, "_dialogue", None) or {})
+        return [obs]
+
+    def _grounding_fields(self, frame: np.ndarray | None) -> dict:
+        """Which model grounded the command and which image it read, for the recording."""
+        m = self.model
+        desc = getattr(m, "modality", None)
+        model = f"{getattr(m, 'kind', type(m).__name__)} ({desc() if callable(desc) else 'text'})"
+        enc = getattr(getattr(m, "encoder", None), "spec", None)
+        model += f", image encoder {enc}" if enc and enc != "none" else ""
+        uses = getattr(m, "uses_images", False) and self.config.use_frames
+        image = (f"command-time front frame {frame.shape[1]}x{frame.shape[0]}"
+                 if uses and frame is not None else "none")  # fmt: skip
+        return {"grounding_model": model, "grounding_image": image}
 
     def run(self, spec: EpisodeSpec) -> EpisodeRecord:
         """Run one episode and return its result."""
@@ -175,21 +201,26 @@ class EpisodeRunner:
         t["grounding"] = time.perf_counter()
         decision = self.agent.decide(probs, self.classes, spec.instruction)
         refused = self.reject is not None and self.reject.refuses(probs, spec.instruction)
+        place = None if refused or self.reject is None else unknown_place(
+            spec.instruction, decision.top_labels[0], self.env)  # fmt: skip
         answer = Answer(None, None)
-        if decision.asked and not refused:
+        if decision.asked and not (refused or place):
             answer = self.answers.answer(decision.question, spec)
         t["answer"] = time.perf_counter()
-        final, said, status = self._outcome(spec, decision, answer, refused, frame)
+        final, said, status = self._outcome(spec, decision, answer, refused, frame, place)
         for words in said:
             getattr(self.answers, "tell", lambda _: None)(words)
         t["policy"] = time.perf_counter()
         self._log_before(index, spec, decision, answer, final, frame)
         t["log_before"] = time.perf_counter()
         executed = self.env.execute(final)  # NO_ACTION holds still: nothing moves
+        self._dialogue = {"prev_instruction": spec.instruction, "prev_label": final}
         t["execute"] = time.perf_counter()
         result = self._result(index, spec, decision, answer, final, executed)
         result.status, result.said = status or result.status, said
-        self._log_after(result, executed)
+        if refused or place:  # nothing was asked: the command itself settled the episode
+            result.asked, result.question = False, None
+        self._log_after(result, executed, self._grounding_fields(frame))
         t["end"] = time.perf_counter()
         result.seconds = _stage_seconds(t)
         return result
@@ -203,11 +234,14 @@ class EpisodeRunner:
                 on_result(results[-1])
         return results
 
-    def _outcome(self, spec, decision, answer, refused, frame) -> tuple[str, list[str], str | None]:
+    def _outcome(self, spec, decision, answer, refused, frame, place=None) -> tuple:
         """(final label, what the robot says, a status that replaces the executor's or None):
-        a refused command and a called-off answer do nothing."""
+        a refused command and a called-off answer do nothing; a command to a place the world
+        does not have is tried as said (it ends ``unresolved`` with the reason)."""
         if refused:
             return NO_ACTION, [rejected_words(spec.instruction)], REJECTED
+        if place is not None:
+            return place, [f"I do not know that place; I will try to {place}."], None
         if decision.asked and answer.cancel:
             return NO_ACTION, [said_before_acting(decision.question, answer, NO_ACTION)], CANCELLED
         resolution = self.agent.resolve(decision, answer.value, slots=answer.slots or None,
@@ -231,13 +265,14 @@ class EpisodeRunner:
             rec.log_answer(answer.text, answer.value)
         rec.log_action(final)
 
-    def _log_after(self, result: EpisodeRecord, executed) -> None:
+    def _log_after(self, result: EpisodeRecord, executed, grounding: dict | None = None) -> None:
         if self.recorder is None:
             return
         after = self._frame() if self.config.record_frames else None
         record = executed.to_dict(trajectory=True)
         duration = self.recorder.log_execution(record, after, render=self.env.render)
-        self.recorder.end_episode(result.to_dict(), duration)
+        # grounding_model / grounding_image pass through as named values of the episode record
+        self.recorder.end_episode({**result.to_dict(), **(grounding or {})}, duration)
 
     def _tau(self) -> float:
         return float(getattr(self.agent.policy, "tau", float("nan")))

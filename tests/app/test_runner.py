@@ -19,6 +19,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from asktoact.cli.main import main  # noqa: E402
 from asktoact.episodes.demo import DEMO_EPISODES, cached_model, terminal_commands  # noqa: E402
+from asktoact.episodes.dialogue import read_person_answer  # noqa: E402
 from asktoact.episodes.runner import (  # noqa: E402
     EpisodeRunner,
     EpisodeSpec,
@@ -110,7 +111,8 @@ def test_keyboard_answers_read_through_the_grammar():
     assert KeyboardAnswers(read=eof).answer(q, spec).value is None
     confirm = Question("confirmation", "confirmation", "Do you want me to stop?", (), "stop")
     assert parse_person_answer(confirm, "yes do it") == "yes"
-    assert parse_person_answer(confirm, "nope") == "no"
+    # "no" to a proposed action calls the episode off (nothing moves), it picks nothing else
+    assert read_person_answer(confirm, "nope").cancel
     assert parse_person_answer(q, "   ") is None
     where = Question(
         "target", "target", "Where should I go, kitchen or foyer?", ("kitchen", "foyer")

@@ -1,0 +1,109 @@
+"""What the robot reads from a person and what it says back, in the live loop.
+
+The runner asks at most one question. A person's reply is read whole
+(:func:`asktoact.grounding.replies.read_reply`): every slot value it names, an option picked by
+position, or a call-off ("no", "cancel", "never mind", "stop": nothing moves, the episode is
+``cancelled``). Before it acts on an answered question the robot says what it will do; when it
+could not use the reply it says so and what it does instead; when the final action does not
+carry the value the person gave (the paper's pruning can only choose among its candidates) it
+says that too. A command the reject option refuses gets "I did not understand" and no action.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+from asktoact.grounding.labels import actions_of, extract_attributes, parse_label
+from asktoact.grounding.replies import Reply, read_reply
+
+CANCELLED = "cancelled"
+REJECTED = "rejected"
+"""Episode statuses beside the executor's (ok | blocked | timeout | unsupported | unresolved):
+nothing was executed."""
+NO_ACTION = "cancel command"
+"""The final label of an episode that does nothing (it parses as the grammar's cancel)."""
+
+
+@dataclass
+class Answer:
+    """A reply to a question: the words, the asked slot's value, and what else the reply said."""
+
+    text: str | None
+    value: str | None  # None: no usable value for the asked slot
+    slots: dict = field(default_factory=dict)  # every slot value the reply named
+    cancel: bool = False  # the person called the episode off
+    problem: str | None = None  # why a number in the reply could not be used
+
+    @property
+    def unusable(self) -> bool:
+        """Words were given, but nothing the robot can act on (or stop on)."""
+        return bool(self.text and self.text.strip()) and not (self.cancel or self.slots)
+
+
+def is_yes_no(question) -> bool:
+    """Whether ``question`` is answered yes or no (a proposed action, or the image request)."""
+    return question.proposed is not None or question.slot in ("image", "confirmation")
+
+
+def read_person_answer(question, text: str | None) -> Answer:
+    """A person's free-text reply to ``question`` as an :class:`Answer`. Never raises."""
+    if not isinstance(text, str) or not text.strip():
+        return Answer(text if isinstance(text, str) else None, None)
+    options = () if question.proposed is not None else tuple(question.options)
+    reply: Reply = read_reply(text, question.slot, options, yes_no=is_yes_no(question))
+    value = reply.slots.get(question.slot)
+    if question.proposed is not None:  # "Do you want me to ...?": the asked value is the yes
+        value = reply.slots.get(question.slot) or reply.slots.get("confirmation")
+    return Answer(text, value, dict(reply.slots), reply.cancel, reply.problem)
+
+
+def said_before_acting(question, answer: Answer, final: str) -> str:
+    """What the robot says after the reply, before it acts (or does not)."""
+    if answer.cancel:
+        return "OK, I will not do anything."
+    plan = f"I will {final}."
+    if answer.text is None or not answer.text.strip():
+        return f"I got no answer; {plan}"
+    if answer.value is None and not answer.slots:
+        why = f" ({answer.problem})" if answer.problem else ""
+        return f"I could not use {answer.text.strip()[:80]!r}{why}; {plan}"
+    given = {s: v for s, v in answer.slots.items() if v}
+    if answer.value is not None:
+        given[question.slot] = answer.value
+    attrs = extract_attributes(final)
+    missed = [f"{s} {v}" for s, v in given.items() if s in attrs and attrs[s] != v]
+    if missed and question.proposed is None:
+        return f"I have no action with {', '.join(missed)}; {plan}"
+    return f"OK, {plan}"
+
+
+def rejected_words(instruction: str) -> str:
+    """What the robot says to a command it refuses."""
+    return f"I did not understand {instruction.strip()[:80]!r}; I will not move."
+
+
+_NOT_PLACES = {"bit", "little", "more", "while", "way", "around", "further", "farther", "there",
+               "here", "it", "that", "this", "up", "down", "over", "again", "on", "ahead"}  # fmt: skip
+
+
+def unknown_place(instruction: str, top1: str, env) -> str | None:
+    """The command's own goto label when the command is one goto to a place this world cannot
+    resolve (and the classifier's top-1 goes somewhere else), else None: the episode then ends
+    ``unresolved`` with the resolver's reason instead of driving to a place nobody named."""
+    from asktoact.grounding.answers import DIRECTION_WORDS, LENGTH_UNITS
+    from asktoact.sim.landmarks import Unresolved, resolve
+    from asktoact.sim.navigation import place_graph
+
+    actions = parse_label(instruction).actions
+    if len(actions) != 1 or actions[0].kind != "goto" or not actions[0].target:
+        return None
+    a = actions[0]
+    words = set(re.findall(r"[a-z]+", a.target))
+    if not words or words & (_NOT_PLACES | set(DIRECTION_WORDS) | set(LENGTH_UNITS)):
+        return None  # "go forward a bit", "go over there": not a place name
+    if any(f.kind == "goto" and f.target == a.target for f in actions_of(top1)):
+        return None
+    if not isinstance(resolve(place_graph(env), a.mode or "to", a.target, env.pose), Unresolved):
+        return None
+    return a.canonical()

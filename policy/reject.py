@@ -1,0 +1,167 @@
+"""The reject option: commands the robot does not understand get no action.
+
+A classifier over a closed label set always names some label, so "asdf qwerty blorp" or "make
+me a sandwich" would otherwise be carried out (or asked about). Two signals flag such input:
+
+- ``known``: the share of the command's words that occur in the training instructions (the
+  training vocabulary); nonsense and out-of-domain requests are mostly unknown words;
+- ``top1``: the classifier's top-1 probability; unfamiliar commands spread it thin.
+
+:meth:`RejectOption.fit` chooses one threshold per signal on the *validation* split, each the
+largest grid value that rejects at most ``max_false_reject / 2`` of the validation commands (all
+of which are real, in-domain commands), so the two together reject at most ``max_false_reject``
+of them. A command is refused when either signal falls below its threshold. Its false-reject
+rate on the test split and its rejection rate on written nonsense are reported by
+:func:`reject_report`; nothing about the test split or the nonsense picks the thresholds.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from asktoact.base import ArtifactError, write_json
+
+REJECT_FILE = "reject.json"
+NONSENSE_FILE = Path(__file__).with_name("nonsense.txt")
+"""Out-of-domain and nonsense commands written for this project (one per line), never used
+to choose the thresholds: only to report how many the reject option refuses."""
+_GRID_KNOWN = tuple(np.round(np.arange(0.0, 0.5001, 0.05), 2))
+"""At most "half the words unknown": a command most of whose words are known is left to the
+top-1 signal (a small training set, like the embedded one, knows few words)."""
+_GRID_TOP1 = tuple(np.round(np.arange(0.0, 0.5001, 0.01), 2))
+
+
+def _grammar_words() -> frozenset:
+    from asktoact.grounding.answers import DIRECTION_WORDS, LENGTH_UNITS
+    from asktoact.grounding.labels import COMPASS
+    from asktoact.grounding.numbers import TENS_WORDS, UNITS_WORDS
+
+    return frozenset({*DIRECTION_WORDS, *LENGTH_UNITS, *COMPASS, *UNITS_WORDS, *TENS_WORDS,
+                      "hundred", "half", "quarter", "degree", "degrees"})  # fmt: skip
+
+
+GRAMMAR_WORDS = _grammar_words()
+"""Words the label grammar and the answer reader read whatever the training data held."""
+
+
+def words(text: object) -> list[str]:
+    """Lower-case word tokens of a command (digits count as one token each)."""
+    return re.findall(r"[a-z]+|\d+", str(text or "").lower())
+
+
+@dataclass
+class RejectOption:
+    """Refuse a command when few of its words are known or the top-1 probability is low."""
+
+    vocabulary: frozenset = field(default_factory=frozenset, repr=False)
+    min_known: float = 0.0  # refuse when the known-word share is below this
+    min_top1: float = 0.0  # refuse when the top-1 probability is below this
+
+    def known_share(self, instruction: str) -> float:
+        """Share of the command's words in the training vocabulary or the grammar's own words
+        (numbers, units, directions) (1.0 for no words)."""
+        ws = words(instruction)
+        known = sum(w in self.vocabulary or w in GRAMMAR_WORDS or w.isdigit() for w in ws)
+        return 1.0 if not ws else known / len(ws)
+
+    def why(self, probs, instruction: str) -> str | None:
+        """The reason to refuse ``instruction`` (with the model's ``probs``), or None."""
+        known = self.known_share(instruction)
+        if known < self.min_known:
+            return f"only {known:.0%} of its words are known (threshold {self.min_known:.0%})"
+        top1 = float(np.max(np.asarray(probs, dtype=np.float64)))
+        if top1 < self.min_top1:
+            return f"top-1 probability {top1:.2f} below {self.min_top1:.2f}"
+        return None
+
+    def refuses(self, probs, instruction: str) -> bool:
+        """Whether the command is refused."""
+        return self.why(probs, instruction) is not None
+
+    @classmethod
+    def fit(
+        cls,
+        train_instructions: Iterable[str],
+        val_instructions: Sequence[str],
+        val_probs: np.ndarray,
+        *,
+        max_false_reject: float = 0.01,
+    ) -> RejectOption:
+        """Thresholds on validation: each the largest grid value refusing at most half of
+        ``max_false_reject`` of the validation commands."""
+        vocab = frozenset(w for t in train_instructions for w in words(t))
+        probe = cls(vocab)
+        known = np.array([probe.known_share(t) for t in val_instructions])
+        top1 = np.asarray(val_probs, dtype=np.float64).max(axis=1)
+        budget = max_false_reject / 2
+        min_known = max(g for g in _GRID_KNOWN if np.mean(known < g) <= budget)
+        min_top1 = max(g for g in _GRID_TOP1 if np.mean(top1 < g) <= budget)
+        return cls(vocab, float(min_known), float(min_top1))
+
+    def rate(self, probs: np.ndarray, instructions: Sequence[str]) -> float:
+        """Share of ``instructions`` refused."""
+        if not len(instructions):
+            return float("nan")
+        return float(
+            np.mean([self.refuses(p, t) for p, t in zip(probs, instructions, strict=True)])
+        )
+
+    def to_dict(self) -> dict:
+        """JSON form (``reject.json``)."""
+        return {"min_known": self.min_known, "min_top1": self.min_top1,
+                "vocabulary": sorted(self.vocabulary)}  # fmt: skip
+
+    @classmethod
+    def from_dict(cls, obj: dict) -> RejectOption:
+        """Read the JSON form back."""
+        try:
+            return cls(frozenset(map(str, obj["vocabulary"])), float(obj["min_known"]),
+                       float(obj["min_top1"]))  # fmt: skip
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ArtifactError(f"malformed reject option: {exc}") from None
+
+    def save(self, out_dir: str | Path) -> Path:
+        """Write ``reject.json`` into ``out_dir``."""
+        path = Path(out_dir) / REJECT_FILE
+        write_json(path, self.to_dict())
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> RejectOption:
+        """Read ``reject.json`` (or the folder holding one)."""
+        path = Path(path)
+        if path.is_dir():
+            path = path / REJECT_FILE
+        try:
+            return cls.from_dict(json.loads(path.read_text(encoding="utf-8")))
+        except (OSError, json.JSONDecodeError) as exc:
+            raise ArtifactError(f"cannot read reject option {path}: {exc}") from None
+
+
+def nonsense_commands() -> list[str]:
+    """The written nonsense and out-of-domain commands (:data:`NONSENSE_FILE`)."""
+    lines = NONSENSE_FILE.read_text(encoding="utf-8").splitlines()
+    return [t.strip() for t in lines if t.strip() and not t.startswith("#")]
+
+
+def reject_report(reject: RejectOption, model, val, test) -> dict:
+    """Validation and test false-reject rates and the nonsense rejection rate of ``reject``
+    (``val`` / ``test``: scored splits with ``probs`` and ``instructions``)."""
+    nonsense = nonsense_commands()
+    probs = np.asarray(model.predict_proba(nonsense), dtype=np.float64)
+    return {
+        "min_known": reject.min_known, "min_top1": reject.min_top1,
+        "vocabulary_words": len(reject.vocabulary),
+        "validation_false_reject": reject.rate(val.probs, val.instructions),
+        "test_false_reject": reject.rate(test.probs, test.instructions),
+        "test_n": len(test.instructions), "nonsense_n": len(nonsense),
+        "nonsense_reject": reject.rate(probs, nonsense),
+        "nonsense_accepted": [t for p, t in zip(probs, nonsense, strict=True)
+                              if not reject.refuses(p, t)],
+    }  # fmt: skip
