@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# The README's test command: install the project with its test extras (CPU torch from this
-# machine's disk), then run the suite offline.
+# The README's test command: install the project with its test extras into the virtual
+# environment .venv (scripts/venv.sh; created if missing), then run the suite offline with it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-python3 -m pip install -q torch==2.13.0 -e '.[test]'
+bash scripts/venv.sh '.[test]'
+export PATH="$PWD/.venv/bin:$PATH"  # tests that start `ask-to-act` or `rerun` get the venv's
 export HF_HUB_OFFLINE=1 TRANSFORMERS_OFFLINE=1 RERUN_ANALYTICS=false MUJOCO_GL=egl
 rerun analytics disable >/dev/null 2>&1 || true
-python3 -m pytest "$@"
+python -m pytest "$@"
