@@ -29,8 +29,15 @@ def _f(value) -> str:
 
 
 def setting_name(m: dict) -> str:
-    """A short name of a setting: model, mechanism, policy and the selected tau."""
-    return f"{m.get('model_name', 'model')}, {m.get('mechanism')}, {m.get('policy')} (tau={m.get('tau'):.2f})"
+    """A short name of a setting: model, mechanism, policy, protocol, oracle and the selected
+    tau (flagged when it is the grid's end). Runs before protocols existed were open-target."""
+    oracle = m.get("oracle") or {"source": "oracle"}
+    answers = oracle["source"]
+    if answers == "noisy-oracle":
+        answers += f" eps={oracle['epsilon']:g} delta={oracle['delta']:g}"
+    edge = ", at grid edge" if m.get("tau_at_grid_edge") == "top" else ""
+    return (f"{m.get('model_name', 'model')}, {m.get('mechanism')}, {m.get('policy')}, "
+            f"{m.get('protocol', 'open-target')} protocol, {answers} (tau={m.get('tau'):.2f}{edge})")  # fmt: skip
 
 
 def _row(cells: Sequence[str]) -> str:
