@@ -15,9 +15,10 @@ from asktoact.recording import paths as P
 from asktoact.recording.scene import house_eye
 
 INDEX_ARCHETYPE = "EpisodeIndex"  # the recorder logs the index under this archetype name
-EPISODE_COLUMNS = ("id", "command", "asked", "question", "answer", "final", "gold", "correct",
-                   "status")  # fmt: skip
-"""Columns of the episode index, in the order shown."""
+EPISODE_COLUMNS = ("1 id", "2 command", "3 asked", "4 question", "5 answer", "6 final", "7 gold",
+                   "8 correct", "9 status")  # fmt: skip
+"""Columns of the episode index. Rerun orders a dataframe's component columns by name, so the
+names carry their place."""
 
 
 def _eye(focus: Sequence[float] | None) -> rrb.EyeControls3D | None:
@@ -44,7 +45,12 @@ def _episode_index() -> rrb.DataframeView:
             timeline=P.TIMELINE_EPISODE,
             select=[
                 P.TIMELINE_EPISODE,
-                *(f"/{P.EPISODES}:{INDEX_ARCHETYPE}:{c}" for c in EPISODE_COLUMNS),
+                *(
+                    rrb.components.ComponentColumnSelector(
+                        entity_path=f"/{P.EPISODES}", component=f"{INDEX_ARCHETYPE}:{c}"
+                    )
+                    for c in EPISODE_COLUMNS
+                ),
             ],
         ),
     )
@@ -53,14 +59,15 @@ def _episode_index() -> rrb.DataframeView:
 def _plots() -> rrb.Horizontal:
     signals = rrb.TimeSeriesView(
         origin=P.SIGNALS,
+        contents=["$origin/**", f"- /{P.SIGNAL_ENTROPY}"],  # entropy stays in the file
         name="Ask signals: margin vs tau, asked",
-        axis_y=rrb.archetypes.ScalarAxis(range=(-0.05, 1.45)),  # room above 1 for the legend
+        axis_y=rrb.archetypes.ScalarAxis(range=(-0.05, 1.8)),  # room above 1 for the legend
         plot_legend=rrb.PlotLegend(corner="LeftTop"),
     )
     progress = rrb.TimeSeriesView(
         origin=P.PROGRESS,
         name="Running accuracy and ask rate",
-        axis_y=rrb.archetypes.ScalarAxis(range=(-0.05, 1.3)),
+        axis_y=rrb.archetypes.ScalarAxis(range=(-0.05, 1.6)),
         plot_legend=rrb.PlotLegend(corner="LeftTop"),
     )
     return rrb.Horizontal(signals, progress)
@@ -73,19 +80,22 @@ def blueprint(focus: Sequence[float] | None = None) -> rrb.Blueprint:
         rrb.Spatial2DView(origin=P.CAMERA_AFTER, name="Camera after action"),
     )
     candidates = rrb.Tabs(
-        rrb.Spatial2DView(origin=P.CANDIDATES_BARS, name="Top-k candidates"),
-        rrb.TextDocumentView(origin=P.CANDIDATES_TABLE, name="Candidates"),
-        rrb.BarChartView(origin=P.CANDIDATES_PROBS, name="Top-k probabilities"),
+        rrb.TextDocumentView(origin=P.CANDIDATES_TABLE, name="Top-k candidates"),
+        rrb.BarChartView(origin=P.CANDIDATES_PROBS, name="Top-k probabilities (x: rank)"),
+    )
+    dialogue = rrb.TextLogView(
+        origin=P.DIALOGUE,
+        name="Dialogue",
+        columns=rrb.archetypes.TextLogColumns(
+            timeline_columns=[rrb.encodings.TimelineColumn(P.TIMELINE_SIM)],
+            text_log_columns=[rrb.encodings.TextLogColumn("Body")],
+        ),  # the entity and level columns say nothing here; the words need the width
     )
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
                 rrb.Spatial3DView(origin=P.WORLD, name="World", eye_controls=_eye(focus)),
-                rrb.Horizontal(
-                    rrb.TextLogView(origin=P.DIALOGUE, name="Dialogue"),
-                    _episode_index(),
-                    column_shares=[2, 3],
-                ),
+                rrb.Horizontal(dialogue, _episode_index(), column_shares=[2, 3]),
                 row_shares=[3, 2],
             ),
             rrb.Vertical(cameras, candidates, _plots(), row_shares=[5, 4, 4]),

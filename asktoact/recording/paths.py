@@ -32,8 +32,7 @@ CAMERA_AFTER = "world/cameras/after/image"  # Pinhole + the after-action frame
 DIALOGUE = "dialogue"  # one entity, so lines at the same time keep the order they were said
 CANDIDATES = "candidates"
 CANDIDATES_PROBS = "candidates/probs"  # bar chart (x = rank 1..k)
-CANDIDATES_BARS = "candidates/bars"  # labelled horizontal bars (a 2D view)
-CANDIDATES_TABLE = "candidates/table"  # markdown: rank, probability, label
+CANDIDATES_TABLE = "candidates/table"  # markdown: rank, probability, a bar, the label
 SIGNALS = "signals"
 SIGNAL_MARGIN = "signals/margin"
 SIGNAL_ENTROPY = "signals/entropy"

@@ -13,8 +13,8 @@ run in one place; ``ask-to-act view --episode N`` jumps to one, ``--video`` expo
   their frustums where the command-time and the after-action frames were taken;
 - ``dialogue`` text lines in order: episode header, command, question, answer, action, status,
   gold and correctness (when the gold label is known);
-- ``candidates/bars`` the top-k as labelled bars, ``candidates/probs`` a bar chart over rank,
-  ``candidates/table`` the same as markdown;
+- ``candidates/table`` the top-k as a markdown table of labelled bars, ``candidates/probs`` a
+  bar chart over rank;
 - ``signals/{margin,entropy,tau,asked}`` (``asked`` as markers) and ``progress/{accuracy,
   ask_rate}`` running over episodes;
 - ``episodes`` the episode index (one row per episode) and ``episode/record`` the whole record.
@@ -31,7 +31,6 @@ import os
 import sys
 import uuid
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -45,6 +44,7 @@ import rerun_bindings  # noqa: E402
 
 from asktoact.recording import rows, scene  # noqa: E402
 from asktoact.recording.atomic import PartFile  # noqa: E402
+from asktoact.recording.config import RecordingConfig  # noqa: E402,F401  (re-exported)
 from asktoact.recording.encoder import FrameEncoder  # noqa: E402
 from asktoact.recording.layout import INDEX_ARCHETYPE, blueprint  # noqa: E402,F401
 from asktoact.recording.paths import *  # noqa: E402,F403  (the entity paths, re-exported)
@@ -54,7 +54,6 @@ from asktoact.recording.paths import (  # noqa: E402
     CAMERA_AFTER_MOUNT,
     CAMERA_COMMAND,
     CAMERA_COMMAND_MOUNT,
-    CANDIDATES_BARS,
     CANDIDATES_PROBS,
     CANDIDATES_TABLE,
     DIALOGUE,
@@ -77,49 +76,11 @@ from asktoact.recording.paths import (  # noqa: E402
     WORLD_PARTS,
 )  # fmt: skip
 from asktoact.recording.readback import read_recording  # noqa: E402,F401  (re-exported)
-from asktoact.recording.rows import index_row  # noqa: E402,F401  (re-exported)
+from asktoact.recording.rows import candidates_markdown, index_row  # noqa: E402,F401
 
 STATUS_LEVEL = {"ok": "INFO", "blocked": "WARN", "timeout": "WARN", "unresolved": "WARN",
                 "cancelled": "WARN", "rejected": "WARN", "unsupported": "ERROR"}  # fmt: skip
 FRUSTUM_COLOR = {CAMERA_COMMAND: (60, 170, 255, 255), CAMERA_AFTER: (255, 200, 0, 255)}
-
-
-@dataclass
-class RecordingConfig:
-    """Where a run's recording goes and how much it keeps."""
-
-    path: str | None = "recordings/run.rrd"  # the .rrd file; None keeps no file
-    spawn: bool = False  # also stream to a native viewer started now
-    serve: bool = False  # also host a gRPC server on 127.0.0.1 (the web viewer connects to it)
-    grpc_port: int = 9876  # port of the spawned viewer or of the served gRPC server
-    jpeg_quality: int = 85  # camera frames as JPEG; 0 logs raw RGB
-    max_pose_samples: int = 60  # robot transforms kept per episode (the trajectory keeps all)
-    focus: tuple[float, ...] | None = None  # 3D view: (x, y) from above, (x0, y0, x1, y1) framed
-    threaded_frames: bool = True  # encode and log frames on a worker thread
-    keep_empty: bool = False  # write the file even when no episode was recorded
-
-    def __post_init__(self):
-        if self.path is None and not (self.spawn or self.serve):
-            raise ValueError("a recording needs a path, --spawn or --serve")
-        if self.path is not None and not str(self.path).endswith(".rrd"):
-            raise ValueError(f"recording path must end in .rrd, got {self.path!r}")
-        if not 0 <= int(self.jpeg_quality) <= 100:
-            raise ValueError("jpeg_quality must be within 0..100")
-        if int(self.max_pose_samples) < 2:
-            raise ValueError("max_pose_samples must be at least 2")
-        if not 0 < int(self.grpc_port) < 65536:
-            raise ValueError(f"invalid port {self.grpc_port}")
-        if self.focus is not None and len(self.focus) not in (2, 4):
-            raise ValueError("focus is (x, y) or (x0, y0, x1, y1)")
-
-
-def candidates_markdown(labels: Sequence[str], probs: Sequence[float]) -> str:
-    """The labelled candidate table: rank, probability, label (markdown)."""
-    rows = ["| # | p | label |", "|---|---|---|"]
-    for i, (label, p) in enumerate(zip(labels, probs, strict=True), 1):
-        safe = str(label).replace("|", "\\|")
-        rows.append(f"| {i} | {float(p):.3f} | {safe} |")
-    return "\n".join(rows)
 
 
 class Recorder:
@@ -319,12 +280,12 @@ class Recorder:
         entropy: float,
         tau: float,
     ) -> None:
-        """The top-k candidates (labelled bars, bar chart, table) and the ask signals."""
+        """The top-k candidates (a table of labelled bars, a bar chart over rank) and the ask
+        signals."""
         s = self.stream
         p = np.asarray(probs, dtype=np.float32)
         ranks = np.arange(1, len(p) + 1, dtype=np.float32)
         s.log(CANDIDATES_PROBS, rr.BarChart(p, abscissa=ranks))
-        s.log(CANDIDATES_BARS, rows.candidate_bars(labels, p))
         s.log(CANDIDATES_TABLE,
               rr.TextDocument(candidates_markdown(labels, probs), media_type="text/markdown"))  # fmt: skip
         s.log(SIGNAL_MARGIN, rr.Scalars(float(margin)))
@@ -470,7 +431,7 @@ class Recorder:
             self._pinholes.add((path, camera, width, height))
             self.stream.log(path, rr.Pinhole(
                 focal_length=mount.focal_px * height / mount.height, width=width, height=height,
-                camera_xyz=rr.ViewCoordinates.RUB, image_plane_distance=0.6,
+                camera_xyz=rr.ViewCoordinates.RUB, image_plane_distance=1.0,
                 color=FRUSTUM_COLOR[path]), static=True)  # fmt: skip
         if pose is not None:
             translation, quat = scene.mount_in_world(pose, mount)

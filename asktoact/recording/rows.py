@@ -9,7 +9,8 @@ from collections.abc import Sequence
 import numpy as np
 import rerun as rr
 
-BAR_SCALE = 10.0  # a probability of 1 is this many units wide in the labelled-bars view
+from asktoact.recording.layout import EPISODE_COLUMNS
+
 JUMP_M, JUMP_DEG = 0.02, 1.0  # a start pose this far from the last end pose was a reset
 KIND_COLOR = {"wall": (170, 170, 180, 255), "doorway": (90, 200, 120, 120),
               "object": (220, 140, 60, 255), "floor": (235, 230, 215, 60)}  # fmt: skip
@@ -34,24 +35,6 @@ def world_boxes(kind: str, items: list[dict]) -> rr.Boxes3D:
     )
 
 
-def candidate_bars(labels: Sequence[str], probs: np.ndarray) -> rr.Boxes2D:
-    """Top-k candidates as horizontal bars (rank 1 on top), each labelled with its rank,
-    probability and label, so the chart reads without the table."""
-    k = len(probs)
-    colors = [(250, 160, 60)] + [(110, 150, 220)] * max(k - 1, 0)
-    return rr.Boxes2D(
-        mins=[(0.0, float(i)) for i in range(k)],
-        sizes=[(max(float(p), 0.004) * BAR_SCALE, 0.8) for p in probs],
-        labels=[
-            f"{i + 1}. {lab}  ({float(p):.2f})"
-            for i, (lab, p) in enumerate(zip(labels, probs, strict=True))
-        ],
-        show_labels=True,
-        colors=colors[:k],
-        radii=0.04,
-    )
-
-
 def index_row(rec: dict) -> dict[str, str]:
     """The episode's row of the index: id, command, asked?, question, answer, final, gold,
     correct (✓ / ✗ / – without a gold label) and status, all as display strings."""
@@ -62,17 +45,18 @@ def index_row(rec: dict) -> dict[str, str]:
         said = rec.get("answer_text") or "(no answer)"
         answer = f"{said} -> {rec.get('answer_value')}"
     correct = rec.get("correct")
-    return {
-        "id": str(rec.get("id") if rec.get("id") not in (None, "") else rec.get("index")),
-        "command": str(rec.get("instruction") or ""),
-        "asked": "yes" if asked else "no",
-        "question": str(question or ""),
-        "answer": answer,
-        "final": str(rec.get("final_label") or ""),
-        "gold": str(rec.get("gold_label") or ""),
-        "correct": "✓" if correct is True else "✗" if correct is False else "–",
-        "status": str(rec.get("status") or ""),
-    }
+    values = (
+        str(rec.get("id") if rec.get("id") not in (None, "") else rec.get("index")),
+        str(rec.get("instruction") or ""),
+        "yes" if asked else "no",
+        str(question or ""),
+        answer,
+        str(rec.get("final_label") or ""),
+        str(rec.get("gold_label") or ""),
+        "✓" if correct is True else "✗" if correct is False else "–",
+        str(rec.get("status") or ""),
+    )
+    return dict(zip(EPISODE_COLUMNS, values, strict=True))
 
 
 EXTRA_LINES = (("robot_says", "robot says"), ("model_name", "model"), ("image", "image"))
@@ -119,3 +103,14 @@ def rgba255(rgba, fallback) -> tuple[int, int, int, int]:
     if max(vals) <= 1.0:
         vals = [v * 255.0 for v in vals]
     return tuple(int(round(min(max(v, 0.0), 255.0))) for v in vals[:4])
+
+
+def candidates_markdown(labels: Sequence[str], probs: Sequence[float], width: int = 20) -> str:
+    """The top-k as a markdown table that is also a bar chart: rank, probability, a bar of
+    block characters (``width`` for p = 1) and the label, so each bar names its class."""
+    rows = ["| # | p | | label |", "|---|---|---|---|"]
+    for i, (label, p) in enumerate(zip(labels, probs, strict=True), 1):
+        safe = str(label).replace("|", "\\|")
+        bar = "█" * int(round(float(p) * width)) or "▏"
+        rows.append(f"| {i} | {float(p):.3f} | `{bar}` | {safe} |")
+    return "\n".join(rows)

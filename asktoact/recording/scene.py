@@ -113,7 +113,7 @@ def house_eye(bounds: tuple[float, float, float, float], fov_deg: float = 55.0):
     x0, y0, x1, y1 = (float(v) for v in bounds)
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
     extent = max(x1 - x0, y1 - y0)
-    dist = 0.62 * extent / math.tan(math.radians(fov_deg) / 2)
+    dist = 0.5 * extent / math.tan(math.radians(fov_deg) / 2)
     down = math.radians(60.0)
     position = (cx, cy - dist * math.cos(down), dist * math.sin(down))
     return position, (cx, cy, 0.0)

@@ -27,7 +27,7 @@ from urllib.parse import quote
 
 from asktoact.base import AskToActError
 
-TOAST_SECONDS = 8.0  # the viewer's start-up notifications cover part of the window this long
+TOAST_SECONDS = 11.0  # the viewer's start-up notifications cover part of the window this long
 
 
 def free_port() -> int:
@@ -226,16 +226,17 @@ def screenshot_recording(rrd: str | Path, out_png: str | Path, *, timeline: str 
             client.set_time(timeline, duration=float(time_s), play_state="paused")
         elif timeline is not None and sequence is not None:
             client.set_time(timeline, sequence=int(sequence), play_state="paused")
-        opened = time.monotonic()
-        time.sleep(1.0)  # let the first frames paint
+        time.sleep(TOAST_SECONDS)  # let the first frames paint and the start-up toasts go
+        client.save_screenshot(str(out_png))  # the whole window first
         saved = {"viewer": out_png}
         if views:
             for view in client.get_state().views:
                 path = out_png.with_name(f"{out_png.stem}-{_slug(view.name)}.png")
-                client.save_screenshot(str(path), view_id=view.view_id)
+                try:
+                    client.save_screenshot(str(path), view_id=view.view_id)
+                except ConnectionError:  # a view in a tab that is not shown has no pixels
+                    continue
                 saved[view.name] = path
-        time.sleep(max(0.0, TOAST_SECONDS - (time.monotonic() - opened)))
-        client.save_screenshot(str(out_png))  # the whole window, once start-up toasts are gone
         return saved
     finally:
         proc.stop()

@@ -144,7 +144,7 @@ def test_episode_index_progress_and_reset(written):
     _, data = written
     rows = data[R.EPISODES]
     assert [r["episode"] for r in rows] == [0, 1]
-    row = {k.split(":")[-1]: v[0] for k, v in rows[1].items() if k.startswith("EpisodeIndex:")}
+    row = {k.split(" ")[-1]: v[0] for k, v in rows[1].items() if k.startswith("EpisodeIndex:")}
     assert row == {"id": "ep1", "command": "turn a bit left", "asked": "yes",
                    "question": "How far should I turn?", "answer": "about forty five -> 45 degrees",
                    "final": "turn left 45 degrees", "gold": "turn left 90 degrees",
@@ -155,8 +155,8 @@ def test_episode_index_progress_and_reset(written):
     # episode 1 starts at x = 1.0, not where episode 0 ended (x = 1.0, but turned 45 degrees)
     said = [r["TextLog:text"][0] for r in data[R.DIALOGUE] if r["episode"] == 1]
     assert said[0].startswith("[1] reset: the robot starts at (1.0, 0.0)")
-    labels = [r for r in data[R.CANDIDATES_BARS]][0]["Boxes2D:labels"]
-    assert labels == ["1. turn left 45 degrees  (0.55)", "2. turn left 90 degrees  (0.30)"]
+    table = data[R.CANDIDATES_TABLE][0]["TextDocument:text"][0].splitlines()
+    assert table[2] == "| 1 | 0.550 | `" + "█" * 11 + "` | turn left 45 degrees |"  # bar + label
 
 
 def test_robot_drawn_from_the_mjcf_geoms(tmp_path):
