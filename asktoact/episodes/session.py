@@ -14,9 +14,6 @@ from dataclasses import asdict, dataclass
 from asktoact.base import AskToActError
 from asktoact.episodes.record import EpisodeRecord
 
-VIEW_OFFSET_M = (2.5, 4.5)
-"""Where the 3D view opens, relative to the start pose (x, y in metres): ahead and to the side
-of the robot, so the start room and the hallway it faces are both in view."""
 
 
 @dataclass
@@ -30,7 +27,7 @@ class SessionConfig:
     world: str = "main"  # registered world name or a spec .toml path
     start: str | None = None  # start place or room; None: the world's default start
     seed: int = 0  # reset seed of every episode (the runner's)
-    size: str = "160x120"  # camera frame size WxH
+    size: str = "320x240"  # camera frame size WxH (the viewer's frames; the sim's default)
 
     def frame_size(self) -> tuple[int, int]:
         """(width, height) of ``size``; a clear error when it is not WxH."""
@@ -47,7 +44,7 @@ def open_session(cfg: SessionConfig, answers, recording=None, log: Callable = pr
     """(runner, start): model, agent, env (reset at the start) and recorder, wired together.
 
     ``recording`` is a :class:`~asktoact.recording.recorder.RecordingConfig` or None; its
-    ``focus`` is set from the start pose when it has none."""
+    ``focus`` is the whole house (the world's bounds) when it has none."""
     from dataclasses import replace
 
     from asktoact.episodes.demo import load_or_demo_model, make_agent
@@ -67,9 +64,8 @@ def open_session(cfg: SessionConfig, answers, recording=None, log: Callable = pr
     if recording is not None:
         from asktoact.recording.recorder import Recorder
 
-        if recording.focus is None:
-            focus = (env.pose["x"] + VIEW_OFFSET_M[0], env.pose["y"] + VIEW_OFFSET_M[1])
-            recording = replace(recording, focus=focus)
+        if recording.focus is None:  # the 3D view opens framed on the whole house
+            recording = replace(recording, focus=tuple(float(v) for v in env.world.bounds()))
         recorder = Recorder(recording)
     runner = EpisodeRunner(model, agent, env, answers, recorder, RunnerConfig(seed=cfg.seed))
     return runner, start
