@@ -34,6 +34,7 @@ from asktoact.base import ArtifactError
 from asktoact.grounding.labels import SLOTS, actions_of
 from asktoact.policy.mechanisms import label_attributes, prune
 from asktoact.policy.oracle import oracle_answer
+from asktoact.policy.wording import phrase_question
 
 QUESTION_TYPES = {
     "direction": "direction",
@@ -135,25 +136,12 @@ def _options(qtype: str, label_a: str, label_b: str) -> tuple[str, ...]:
     return tuple(dict.fromkeys(v for v in values if v))
 
 
-def question_text(qtype: str, options: Sequence[str], label_a: str) -> str:
-    """Natural-language words of a question of ``qtype`` for a person."""
-    pair = " or ".join(options) if len(options) == 2 else ""
-    if qtype == "direction":
-        return f"Which way should I {_verb(label_a)}" + (f", {pair}?" if pair else "?")
-    if qtype == "angle":
-        return "How far should I turn" + (f", {pair}?" if pair else "?")
-    if qtype == "distance":
-        return "How far should I move" + (f", {pair}?" if pair else "?")
-    if qtype == "traversal":
-        if len(options) == 2:
-            words = " or ".join(_TRAVERSAL_WORDS.get(o, o) for o in options)
-            return f"Should I go {words}?"
-        return "Should I go into it, through it, or up to it?"
-    if qtype == "image_request":
-        return "Should I send an image?"
-    if qtype == "target":
-        return "Where should I go" + (f", {pair}?" if pair else "?")
-    return "Is that a yes or a no?"
+def question_text(
+    qtype: str, options: Sequence[str], label_a: str, label_b: str | None = None
+) -> str:
+    """Natural-language words of a question of ``qtype`` for a person: its referent named and
+    exactly its ``options`` offered (:mod:`asktoact.policy.wording`)."""
+    return phrase_question(qtype, options, label_a, label_b)
 
 
 def build_question(qtype: str, label_a: str, label_b: str, protocol: str = OPEN_TARGET) -> Question:
@@ -172,7 +160,7 @@ def build_question(qtype: str, label_a: str, label_b: str, protocol: str = OPEN_
     if qtype == "confirmation" and slot not in label_attributes(label_a):
         return Question(qtype, slot, f"Do you want me to {label_a}?", ("yes", "no"), label_a)
     options = _options(qtype, label_a, label_b)
-    return Question(qtype, slot, question_text(qtype, options, label_a), options)
+    return Question(qtype, slot, question_text(qtype, options, label_a, label_b), options)
 
 
 def pair_key(label_a: str, label_b: str) -> str:

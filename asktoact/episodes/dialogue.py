@@ -14,7 +14,8 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 
-from asktoact.grounding.labels import actions_of, extract_attributes, parse_label
+from asktoact.grounding.answers import _yes_no
+from asktoact.grounding.labels import actions_of, extract_attributes, normalize_text, parse_label
 from asktoact.grounding.replies import Reply, read_reply
 
 CANCELLED = "cancelled"
@@ -53,6 +54,10 @@ def read_person_answer(question, text: str | None) -> Answer:
     options = () if question.proposed is not None else tuple(question.options)
     reply: Reply = read_reply(text, question.slot, options, yes_no=is_yes_no(question))
     value = reply.slots.get(question.slot)
+    if value is None and len(options) == 1 and not reply.cancel:  # "Should I go into it?"
+        if _yes_no(normalize_text(text)) == "yes":
+            value = options[0]
+            reply = Reply(reply.text, {**reply.slots, question.slot: value})
     if question.proposed is not None:  # "Do you want me to ...?": the asked value is the yes
         value = reply.slots.get(question.slot) or reply.slots.get("confirmation")
     return Answer(text, value, dict(reply.slots), reply.cancel, reply.problem)

@@ -33,7 +33,7 @@ def test_question_words_for_a_person():
         "Which way should I turn, left or right?",
     )
     q = build_question("distance", "move forward 3 feet", "move forward 5 feet")
-    assert q.text == "How far should I move, 3 feet or 5 feet?"
+    assert q.text == "How far should I move forward, 3 feet or 5 feet?"  # the referent named
     assert build_question("image_request", "send image", "turn left 90 degrees").slot == "image"
     q = build_question("confirmation", "stop", "cancel command")
     assert q.proposed == "stop" and q.text == "Do you want me to stop?"
@@ -61,3 +61,23 @@ def test_question_map_round_trips_through_json(tmp_path):
     assert again.protocol == "open-target"
     assert QuestionTyper.load(None).pair_types == {}
     assert QuestionTyper.load(None).protocol == "paper"
+
+
+@pytest.mark.parametrize(
+    "qtype, a, b, text",
+    [("direction", "turn to face south", "turn right 90 degrees",
+      "Should I turn to face south, or turn right?"),
+     ("traversal", "move into kitchen", "move through kitchen - hall doorway",
+      "Should I go into the kitchen, or through the kitchen - hall doorway?"),
+     ("traversal", "move into kitchen", "turn left 90 degrees", "Should I go into the kitchen?"),
+     ("angle", "turn left 45 degrees", "turn left 90 degrees",
+      "How far should I turn left, 45 degrees or 90 degrees?"),
+     ("image_request", "turn left 90 degrees, send image", "turn left 90 degrees",
+      "Should I send an image after I turn left 90 degrees?")],
+)  # fmt: skip
+def test_questions_name_their_referent_and_offer_their_options(qtype, a, b, text):
+    q = build_question(qtype, a, b)
+    assert q.text == text
+    for option in q.options:  # every offered value is in the words, and nothing else is
+        assert option in q.text or option in ("yes", "no")
+
