@@ -15,7 +15,6 @@ from asktoact.base import AskToActError
 from asktoact.episodes.record import EpisodeRecord
 
 
-
 @dataclass
 class SessionConfig:
     """What a live session is made of; every field is an option of ``demo`` and ``run``."""
