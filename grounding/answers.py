@@ -13,9 +13,9 @@ from collections.abc import Callable
 from asktoact.grounding.labels import (
     COMPASS,
     SLOTS,
-    _unit_word,
     normalize_place,
     normalize_text,
+    unit_word,
 )
 from asktoact.grounding.numbers import (
     NUMBER_WORD_PATTERN,
@@ -139,7 +139,7 @@ def distance_value(t: str, *, bare: bool = True) -> str | None:
             continue
         unit, factor = LENGTH_UNITS[u.group(1)] if u else ("feet", 1.0)
         value = round(value * factor, 6)
-        return f"{format_number(value)} {_unit_word(value, unit)}"
+        return f"{format_number(value)} {unit_word(value, unit)}"
     return None
 
 

@@ -12,26 +12,11 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from asktoact.base import ArtifactError, iter_jsonl, write_json, write_jsonl
+from asktoact.grounding.embedded import build_embedded
+from asktoact.grounding.schema import DEFAULT_SEED, EMBEDDED, ROW_FIELDS, SPLITS
 
-SPLITS = ("train", "validation", "test")
-EMBEDDED = "embedded"
+__all__ = ["DEFAULT_SEED", "EMBEDDED", "ROW_FIELDS", "SPLITS", "load_split", "load_splits"]
 
-ROW_FIELDS = (
-    "id",  # unique row id: "<trial>:<DM->RN utterance id>" (corpus) or "emb-<n>" (embedded)
-    "instruction",  # commander text with <pause>-style markup removed
-    "instruction_raw",  # commander text as transcribed
-    "label",  # canonical label (grounding.labels.canonicalize)
-    "label_raw",  # DM->RN text as written by the wizard
-    "file_name",  # "<trial>/frameNNN.jpg": latest iSCOUT image at or before the command
-    "trial",  # e.g. "p2.05_main1"
-    "commander",  # e.g. "p2.05"
-    "experiment",  # 1..4
-    "relation",  # e.g. "translation-r-direct"
-    "wizard_asked",  # bool: the human wizard asked a clarification (req-clar) in the chain
-    "wizard_question",  # the wizard's DM->CMD question, or ""
-    "first_command",  # commander text before the wizard's request, or ""
-    "commander_answer",  # commander text after the wizard's request, or ""
-)
 REQUIRED_FIELDS = ("id", "instruction", "label", "file_name")
 
 
@@ -64,18 +49,16 @@ def write_splits(out_dir: str | Path, splits: dict[str, Sequence[dict]], stats: 
     write_json(out / "stats.json", stats)
 
 
-def load_split(data: str | Path, split: str, *, seed: int = 42) -> list[dict]:
+def load_split(data: str | Path, split: str, *, seed: int = DEFAULT_SEED) -> list[dict]:
     """Rows of one split of ``data`` (a dataset folder, or ``"embedded"``)."""
     if split not in SPLITS:
         raise ArtifactError(f"unknown split {split!r}; choose one of {', '.join(SPLITS)}")
     return load_splits(data, seed=seed)[split]
 
 
-def load_splits(data: str | Path | None, *, seed: int = 42) -> dict[str, list[dict]]:
+def load_splits(data: str | Path | None, *, seed: int = DEFAULT_SEED) -> dict[str, list[dict]]:
     """All splits of ``data``; ``None`` or ``"embedded"`` gives the embedded default."""
     if data is None or str(data) == EMBEDDED:
-        from asktoact.grounding.embedded import build_embedded
-
         return build_embedded(seed=seed)
     folder = Path(data)
     if not (folder / "stats.json").is_file():

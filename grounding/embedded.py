@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from asktoact.grounding import embedded_vocab as V
 from asktoact.grounding.labels import canonicalize
 from asktoact.grounding.numbers import number_to_words
+from asktoact.grounding.schema import DEFAULT_SEED, ROW_FIELDS
 from asktoact.grounding.scout import clean_text, split_rows
 
 SOURCE = "embedded"
@@ -330,22 +331,20 @@ def _assign_frames(rng: random.Random, rows: list[dict], config: EmbeddedConfig)
                    commander=trial.split("_")[0], experiment=0)  # fmt: skip
 
 
-def generate_rows(config: EmbeddedConfig, seed: int = 42) -> list[dict]:
+def generate_rows(config: EmbeddedConfig, seed: int = DEFAULT_SEED) -> list[dict]:
     """All embedded rows for ``seed``, in generation order, with the full row schema."""
-    from asktoact.grounding.data import ROW_FIELDS
-
     rng = random.Random(seed)
     rows = [make_row(rng, config, i) for i in range(config.rows)]
     _assign_frames(rng, rows, config)
     return [{k: row[k] for k in ROW_FIELDS} for row in rows]
 
 
-def build_embedded(seed: int = 42) -> dict[str, list[dict]]:
+def build_embedded(seed: int = DEFAULT_SEED) -> dict[str, list[dict]]:
     """The embedded dataset's train/validation/test rows, 80/10/10 grouped by file_name."""
     return split_rows(generate_rows(EmbeddedConfig(), seed=seed), group_by="file_name", seed=seed)
 
 
-def embedded_stats(splits: dict[str, list[dict]], *, seed: int = 42) -> dict:
+def embedded_stats(splits: dict[str, list[dict]], *, seed: int = DEFAULT_SEED) -> dict:
     """``stats.json`` of the embedded dataset, with the keys of the corpus builder's stats."""
     from collections import Counter
 

@@ -341,7 +341,8 @@ def actions_of(label: object) -> tuple[Action, ...]:
 # ---------------------------------------------------------------- rendering and attributes
 
 
-def _unit_word(value: float, unit: str) -> str:
+def unit_word(value: float, unit: str) -> str:
+    """The unit as written after ``value``: singular for exactly one ("1 foot"), else plural."""
     if value == 1:
         return {"feet": "foot", "inches": "inch", "meters": "meter"}[unit]
     return unit
@@ -355,7 +356,7 @@ def _render(a: Action) -> str:
         return f"turn to face {a.heading or a.landmark}"
     if a.kind == "move":
         value = a.value or 0
-        return f"move {a.direction} {format_number(value)} {_unit_word(value, a.unit or 'feet')}"
+        return f"move {a.direction} {format_number(value)} {unit_word(value, a.unit or 'feet')}"
     if a.kind == "goto":
         return f"move {a.mode} {a.target}"
     if a.kind == "photo":
@@ -383,7 +384,7 @@ def _attributes(actions: tuple[Action, ...]) -> dict[str, str]:
             put("direction", a.direction)
             put(
                 "distance",
-                f"{format_number(a.value or 0)} {_unit_word(a.value or 0, a.unit or 'feet')}",
+                f"{format_number(a.value or 0)} {unit_word(a.value or 0, a.unit or 'feet')}",
             )
         elif a.kind == "goto":
             put("traversal", a.mode)
@@ -407,22 +408,6 @@ def _attributes(actions: tuple[Action, ...]) -> dict[str, str]:
     if "image" not in attrs and any(a.kind in ("turn", "face", "move", "goto") for a in actions):
         attrs["image"] = "no"
     return attrs
-
-
-# ---------------------------------------------------------------- free-text answers
-
-
-def parse_answer(slot: str, text: object) -> str | None:
-    """Turn a person's free-text answer into the slot value the grammar would extract.
-
-    "left" -> direction=left, "about two feet" -> distance="2 feet", "ninety" ->
-    angle="90 degrees", "the kitchen" -> target="kitchen", "yes please" -> image="yes".
-    Returns None when the answer carries no value for ``slot``. Never raises. (The rules live
-    in :mod:`asktoact.grounding.answers`; this name is the grammar's public entry.)
-    """
-    from asktoact.grounding.answers import parse_answer as _parse_answer
-
-    return _parse_answer(slot, text)
 
 
 # ---------------------------------------------------------------- clarification strings

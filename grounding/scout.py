@@ -24,6 +24,7 @@ from pathlib import Path
 
 from asktoact.base import CorpusError
 from asktoact.grounding.labels import parse_label
+from asktoact.grounding.schema import DEFAULT_SEED
 from asktoact.grounding.tsv import SkipLog, note, read_tsv
 
 SCOUT_ROOT_ENV = "SCOUT_ROOT"  # the environment variable that names the corpus root
@@ -326,7 +327,7 @@ def read_corpus(scout_root: str | Path, *, progress: bool = True) -> tuple[list[
 
 
 def split_rows(
-    rows: list[dict], *, group_by: str = "file_name", seed: int = 42
+    rows: list[dict], *, group_by: str = "file_name", seed: int = DEFAULT_SEED
 ) -> dict[str, list[dict]]:
     """80/10/10 split with every group (file_name, trial or commander) in one split.
 
@@ -402,7 +403,11 @@ def dataset_stats(rows: list[dict], splits: dict[str, list[dict]], counts: Count
 
 
 def build_dataset(
-    scout_root: str | Path, *, group_by: str = "file_name", seed: int = 42, progress: bool = True
+    scout_root: str | Path,
+    *,
+    group_by: str = "file_name",
+    seed: int = DEFAULT_SEED,
+    progress: bool = True,
 ) -> tuple[dict[str, list[dict]], dict]:
     """Read the corpus at ``scout_root`` and return (splits, stats); see the module docstring."""
     rows, counts = read_corpus(scout_root, progress=progress)

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from asktoact.base import ArtifactError, write_json
+from asktoact.grounding.models.base import TOP_K
 from asktoact.grounding.replies import stated_slots
 from asktoact.policy import signals
 from asktoact.policy.ask import ThresholdPolicy, policy_from_dict
@@ -94,7 +95,7 @@ class AskToAct:
     policy: object = None  # ThresholdPolicy | LearnedPolicy; None means ThresholdPolicy(0.5)
     typer: QuestionTyper | None = None  # None means the rules only
     mechanism: str = "prune"  # prune | rerun | fill (policy/fill.py: the answer written in)
-    k: int = 5  # candidates kept for pruning and reported as top-k
+    k: int = TOP_K  # candidates kept for pruning and reported as top-k
     # How the policy reads the probabilities (policy/calibration.py); None: the raw softmax.
     calibration: Calibration | None = None
 

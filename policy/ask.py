@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from asktoact.base import ArtifactError
+from asktoact.grounding.schema import DEFAULT_SEED
 from asktoact.policy.signals import FEATURES
 
 TAU_GRID = tuple(round(0.05 * i, 2) for i in range(21))
@@ -26,6 +27,9 @@ TAU_GRID = tuple(round(0.05 * i, 2) for i in range(21))
 episode asks (a softmax margin is below 1, and so is 1 - P(helps)), so that a J still rising at
 0.90 is seen; a selected tau at the grid's end is flagged (``operating.edge_flag``)."""
 DEFAULT_LAMBDA = 0.02
+DEFAULT_TAU = 0.5
+"""The ask threshold of a policy nobody tuned (the demo, a fresh ThresholdPolicy); ``eval``
+selects tau on validation instead."""
 J_TIE_TOLERANCE = 1e-12
 
 
@@ -44,7 +48,7 @@ def ask_helps(correct_now: np.ndarray, correct_if_asked: np.ndarray) -> np.ndarr
 class ThresholdPolicy:
     """Ask when the margin p1 - p2 is below ``tau``."""
 
-    tau: float = 0.5  # ask threshold on the raw-softmax margin
+    tau: float = DEFAULT_TAU  # ask threshold on the raw-softmax margin
 
     name = "threshold"
 
@@ -65,7 +69,7 @@ class ThresholdPolicy:
 class LearnedPolicy:
     """Ask when 1 - P(asking helps) is below ``tau``; P from standardised features and LR."""
 
-    tau: float = 0.5  # ask threshold on 1 - P(asking helps)
+    tau: float = DEFAULT_TAU  # ask threshold on 1 - P(asking helps)
     mean: tuple[float, ...] = (0.0, 0.0, 0.0)  # feature standardisation
     scale: tuple[float, ...] = (1.0, 1.0, 1.0)
     coef: tuple[float, ...] = (
@@ -100,7 +104,12 @@ class LearnedPolicy:
 
     @classmethod
     def fit(
-        cls, features: np.ndarray, target: np.ndarray, *, tau: float = 0.5, seed: int = 42
+        cls,
+        features: np.ndarray,
+        target: np.ndarray,
+        *,
+        tau: float = DEFAULT_TAU,
+        seed: int = DEFAULT_SEED,
     ) -> LearnedPolicy:
         """Fit on validation features and :func:`ask_helps` targets (class-balanced weights, so
         P spreads over [0, 1] and the tau grid is meaningful despite few positive episodes)."""

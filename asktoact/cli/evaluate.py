@@ -7,8 +7,12 @@ import argparse
 import json
 
 from asktoact.base import AskToActError
-from asktoact.cli.args import check_output, nonneg_float, positive_int, seed_int
-from asktoact.policy.ask import ASK_POLICIES, DEFAULT_LAMBDA
+from asktoact.cli.args import check_output, nonneg_float, positive_int, seed_int, unit_float
+from asktoact.cli.live import say
+from asktoact.cli.options import add_config_options, config_kwargs
+from asktoact.grounding.data import SPLITS
+from asktoact.policy.ask import ASK_POLICIES
+from asktoact.policy.calibration import CALIBRATIONS
 from asktoact.policy.mechanisms import MECHANISMS
 from asktoact.policy.questions import PROTOCOLS
 
@@ -16,31 +20,47 @@ SUMMARY_KEYS = ("tau", "accuracy", "always_act_accuracy", "qe", "answerable_at5"
                 "ambiguity_at5", "auroc", "auprc", "learned_auroc", "learned_auprc")  # fmt: skip
 
 
+EVAL_HELP = {
+    "data": "a dataset folder, or 'embedded'",
+    "split": "the split reported once (validation selects tau)",
+    "mechanism": "what the answer does: prune the top-k, rerun the classifier, or fill the slot",
+    "policy": "the ask policy, tau selected on validation by J",
+    "lam": "interaction penalty in J = Acc - lambda * Q/E",
+    "k": "top-k candidates (pruning and the @k metrics)",
+    "question_map": "reuse the question map of a policy.json; none: mine it on validation",
+    "seed": "seed of the embedded splits and the learned policy's fit and folds",
+    "calibration": "what the ask policy reads: the raw softmax, or temperature-scaled "
+    "probabilities (T fitted on validation NLL; recorded in policy.json)",
+}
+ANSWER_HELP = {
+    "protocol": "paper: the paper's six question types, a target only as a closed choice; "
+    "open-target: target as an open slot (our extension)",
+    "epsilon": "noisy oracle: P(wrong answer)",
+    "delta": "noisy oracle: P(no answer)",
+    "noise_seed": "noisy oracle seed",
+}
+
+
 def register(subparsers) -> None:
-    """Add ``eval``."""
+    """Add ``eval``; its options and defaults are :class:`EvalConfig`'s fields."""
+    from asktoact.episodes.evaluation import EvalConfig
+
     p = subparsers.add_parser("eval", help="offline Ask-to-Act evaluation (Tables II-IV, Fig. 2)")
     p.add_argument("--model", required=True, metavar="DIR", help="a trained model folder")
-    p.add_argument("--data", default="embedded", help="a dataset folder, or 'embedded' (default)")
-    p.add_argument("--split", default="test", help="the split reported once (default test)")
-    p.add_argument("--mechanism", choices=MECHANISMS, default="prune")
-    p.add_argument("--policy", choices=tuple(ASK_POLICIES), default="threshold")
-    p.add_argument("--lambda", dest="lam", type=nonneg_float, default=DEFAULT_LAMBDA,
-                   help="interaction penalty in J = Acc - lambda * Q/E (default 0.02)")  # fmt: skip
-    p.add_argument("--k", type=positive_int, default=5, help="top-k candidates (default 5)")
-    p.add_argument("--question-map", default=None, metavar="FILE",
-                   help="reuse the question map of a policy.json (default: mine on validation)")  # fmt: skip
-    p.add_argument("--seed", type=seed_int, default=42)
+    add_config_options(
+        p, EvalConfig, EVAL_HELP, flags={"lam": "--lambda"},
+        types={"lam": nonneg_float, "k": positive_int, "seed": seed_int},
+        choices={"split": [s for s in SPLITS if s != "validation"], "mechanism": MECHANISMS,
+                 "policy": ASK_POLICIES, "calibration": CALIBRATIONS},
+        metavars={"question_map": "FILE", "data": "DIR"},
+    )  # fmt: skip
     p.add_argument("--out", required=True, metavar="DIR", help="folder for the report files")
     q = p.add_argument_group("questions and answers")
-    q.add_argument("--protocol", choices=PROTOCOLS, default="paper",
-                   help="paper (default): the paper's six question types, a target only as a "
-                   "closed choice; open-target: target as an open slot (our extension)")  # fmt: skip
+    add_config_options(q, EvalConfig, ANSWER_HELP, choices={"protocol": PROTOCOLS},
+                       types={"epsilon": unit_float, "delta": unit_float, "noise_seed": seed_int})  # fmt: skip
     q.add_argument("--answers", choices=("oracle", "scout"), default="oracle",
-                   help="oracle (default), or scout: the SCOUT commanders' real replies on the "
-                   "rows where the wizard asked (reported beside the oracle on the same rows)")  # fmt: skip
-    q.add_argument("--epsilon", type=float, default=0.0, help="noisy oracle: P(wrong answer)")
-    q.add_argument("--delta", type=float, default=0.0, help="noisy oracle: P(no answer)")
-    q.add_argument("--noise-seed", type=int, default=0, help="noisy oracle seed (default 0)")
+                   help="oracle, or scout: the SCOUT commanders' real replies on the rows where "
+                   "the wizard asked (reported beside the oracle on the same rows)")  # fmt: skip
     p.set_defaults(func=run_eval)
 
 
@@ -51,19 +71,16 @@ def run_eval(args: argparse.Namespace) -> int:
     if args.lam < 0:
         raise AskToActError("--lambda must be >= 0")
     check_output(args.out, folder=True)
-    cfg = EvalConfig(model=args.model, data=args.data, split=args.split, mechanism=args.mechanism,
-                     policy=args.policy, lam=args.lam, k=args.k, question_map=args.question_map,
-                     seed=args.seed, protocol=args.protocol, epsilon=args.epsilon,
-                     delta=args.delta, noise_seed=args.noise_seed)  # fmt: skip
+    cfg = EvalConfig(model=args.model, **config_kwargs(args, {**EVAL_HELP, **ANSWER_HELP}))
     if args.answers == "scout":
         from asktoact.episodes.scout_answers import evaluate_scout_answers
 
         print(json.dumps(evaluate_scout_answers(cfg, args.out)["summary"], indent=2))
-        print(f"wrote {args.out}/scout_episodes.jsonl and scout_answers.json")
+        say(f"wrote {args.out}/scout_episodes.jsonl and scout_answers.json")
         return 0
     metrics = evaluate(cfg, args.out)
     print(json.dumps({k: metrics.get(k) for k in SUMMARY_KEYS}, indent=2))
     for note in metrics.get("notes", []):
-        print(f"note: {note}")
-    print(f"wrote {args.out}/episodes.jsonl, metrics.json, policy.json, tables.md, fig2.png")
+        say(f"note: {note}")
+    say(f"wrote {args.out}/episodes.jsonl, metrics.json, policy.json, tables.md, fig2.png")
     return 0

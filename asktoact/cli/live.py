@@ -41,12 +41,13 @@ def add_session_options(p: argparse.ArgumentParser, model_help: str) -> None:
     """The session options (model, policy, world, ...) and the live viewer options."""
     from asktoact.episodes.session import SessionConfig
     from asktoact.policy.mechanisms import MECHANISMS
-    from asktoact.recording.recorder import RecordingConfig
+    from asktoact.recording.config import RecordingConfig
 
     p.add_argument("--model", default=None, metavar="DIR", help=model_help)
     add_config_options(p, SessionConfig, SESSION_HELP, types={"tau": unit_float, "seed": seed_int})
     p.add_argument("--mechanism", choices=MECHANISMS, default=None,
-                   help="the mechanism; overrides the policy's (default: the policy's)")  # fmt: skip
+                   help="the mechanism (default: fill, the answer written into the action; "
+                        "prune and rerun are the paper's)")  # fmt: skip
     p.add_argument("--spawn", action="store_true", help="stream to a native Rerun viewer")
     p.add_argument("--serve", action="store_true", help="serve the web viewer on 127.0.0.1")
     p.add_argument("--web-port", type=port, default=WEB_PORT, help="port of the web viewer page")
@@ -82,7 +83,7 @@ def check_ports(args: argparse.Namespace) -> None:
 
 def recording_config(args: argparse.Namespace, path: str | None):
     """The recording settings, or None when nothing is recorded or viewed."""
-    from asktoact.recording.recorder import RecordingConfig
+    from asktoact.recording.config import RecordingConfig
 
     if path is None and not (args.spawn or args.serve):
         return None

@@ -19,7 +19,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 SCOUT_ROOT_HELP = "SCOUT corpus root (default: $SCOUT_ROOT)"
@@ -83,13 +83,15 @@ def add_config_options(
     *,
     types: Mapping[str, Callable[[str], Any]] | None = None,
     flags: Mapping[str, str] | None = None,
+    choices: Mapping[str, Sequence[str]] | None = None,
+    metavars: Mapping[str, str] | None = None,
     keep_unset: bool = False,
 ) -> None:
     """One option per field in ``names`` (field -> help text) of the dataclass ``cls``.
 
     The option is ``--field-name`` (or ``flags[field]``), its default the field's default and
-    its type ``types[field]`` or the default's type; a bool field with a False default is a
-    flag. With ``keep_unset`` the parsed default is None (so only options given on the command
+    its type ``types[field]`` or the default's type, its choices ``choices[field]`` (read them
+    from the registry); a bool field with a False default is a flag. With ``keep_unset`` the parsed default is None (so only options given on the command
     line reach :func:`config_kwargs`) while help still shows the dataclass default.
     """
     fields = {f.name: f for f in dataclasses.fields(cls)}
@@ -105,6 +107,10 @@ def add_config_options(
             cast = (types or {}).get(name) or _cast(f, default)
             if cast is not None:
                 kw["type"] = cast
+            if name in (choices or {}):
+                kw["choices"] = tuple(choices[name])
+            if name in (metavars or {}):
+                kw["metavar"] = metavars[name]
         kw["default"] = None if keep_unset else default
         if isinstance(default, bool) and not keep_unset:
             kw["default"] = default

@@ -23,7 +23,6 @@ from asktoact.episodes.runner import EpisodeSpec
 
 DEMO_MODEL_CONFIG = {"word_ngrams": (1, 2), "char_ngrams": (0, 0), "min_df": 2, "max_iter": 300}
 """Word n-grams seen at least twice: about 16 CPU-seconds of training here (L-BFGS dominates)."""
-DEMO_TAU = 0.5
 DEMO_START = "kitchen hallway"  # facing east down five metres of open hallway
 
 _PERSON = {"direction": "left", "angle": "about forty five", "distance": "two meters, please",
@@ -122,7 +121,7 @@ def make_agent(policy_path: str | None, tau: float | None, mechanism: str | None
     if policy_path is not None:
         agent = load_agent(policy_path)
     else:
-        agent = AskToAct(policy=ThresholdPolicy(DEMO_TAU), mechanism=LIVE_MECHANISM, k=5)
+        agent = AskToAct(policy=ThresholdPolicy(), mechanism=LIVE_MECHANISM)  # the defaults
     mechanism = mechanism or LIVE_MECHANISM
     # Overrides build new objects with dataclasses.replace, so their
     # __post_init__ validation runs again instead of being bypassed by attribute assignment.

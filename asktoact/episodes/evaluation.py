@@ -20,7 +20,8 @@ import numpy as np
 from asktoact.base import ArtifactError, write_json
 from asktoact.episodes.distributions import write_distributions
 from asktoact.episodes.record import EPISODES_FILE, EpisodeRecord, write_episodes
-from asktoact.grounding.data import SPLITS, load_splits
+from asktoact.grounding.data import DEFAULT_SEED, SPLITS, load_splits
+from asktoact.grounding.models.base import TOP_K
 from asktoact.grounding.observations import observation_key, observe_splits, row_images
 from asktoact.policy import AskToAct, QuestionTyper, ThresholdPolicy, oracle_answer, save_policy
 from asktoact.policy.ask import (
@@ -56,11 +57,11 @@ class EvalConfig:
     mechanism: str = "prune"  # prune | rerun
     policy: str = "threshold"  # threshold | learned
     lam: float = DEFAULT_LAMBDA  # interaction penalty lambda in J
-    k: int = 5  # top-k for pruning and the @5 metrics
+    k: int = TOP_K  # top-k for pruning and the @5 metrics
     question_map: str | None = None  # policy.json / question map to reuse; None: mine on validation
     min_pair_count: int = 2  # a (top-1, top-2) pair needs this many validation rows to be mined
     folds: int = 5  # cross-validation folds for the learned policy's threshold selection
-    seed: int = 42
+    seed: int = DEFAULT_SEED  # splits (embedded), the learned policy's fit and folds
     protocol: str = PAPER  # paper (six question types, closed target) | open-target (ours)
     epsilon: float = 0.0  # the oracle answers wrongly with this probability (NoisyOracle)
     delta: float = 0.0  # ... and not at all with this one
@@ -366,6 +367,7 @@ def evaluate(cfg: EvalConfig, out_dir: str | Path, *, log=print) -> dict:
     metrics.update({
         "tau": best["tau"], "policy": cfg.policy, "mechanism": cfg.mechanism, "lambda": cfg.lam,
         "k": cfg.k, "model": str(cfg.model), "data": str(cfg.data), "split": cfg.split,
+        "seed": cfg.seed,
         "protocol": cfg.protocol, "oracle": oracle_info(cfg), "tau_grid": list(TAU_GRID),
         "tau_at_grid_edge": edge_flag(best["tau"], TAU_GRID),
         "calibration": calib.to_dict(),

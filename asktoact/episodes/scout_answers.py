@@ -28,8 +28,9 @@ from pathlib import Path
 import numpy as np
 
 from asktoact.base import ArtifactError, write_json, write_jsonl
+from asktoact.grounding.answers import parse_answer
 from asktoact.grounding.data import load_splits
-from asktoact.grounding.labels import append_clarification, parse_answer
+from asktoact.grounding.labels import append_clarification
 from asktoact.grounding.replies import read_reply
 from asktoact.policy import AskToAct, ThresholdPolicy
 from asktoact.policy.bootstrap import bootstrap_mean, paired_difference
@@ -67,7 +68,7 @@ def real_value(question, reply: str) -> tuple[str | None, dict]:
     """(the asked slot's value, every slot value) the grammar reads from a real reply to
     ``question`` (value None: unreadable). The live reply reader
     (:func:`asktoact.grounding.replies.read_reply`) first, then the grammar's
-    :func:`~asktoact.grounding.labels.parse_answer` for the asked slot."""
+    :func:`~asktoact.grounding.answers.parse_answer` for the asked slot."""
     yes_no = question.proposed is not None or question.slot == "image"
     slot = "confirmation" if question.proposed is not None else question.slot
     read = read_reply(reply, slot, question.options, yes_no=yes_no)

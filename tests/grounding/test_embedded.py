@@ -10,8 +10,9 @@ import pytest
 
 from asktoact.grounding import embedded as E
 from asktoact.grounding import embedded_vocab as V
+from asktoact.grounding.answers import parse_answer
 from asktoact.grounding.data import ROW_FIELDS, load_splits
-from asktoact.grounding.labels import canonicalize, extract_attributes, parse_answer, parse_label
+from asktoact.grounding.labels import canonicalize, extract_attributes, parse_label
 
 
 @pytest.fixture(scope="module")

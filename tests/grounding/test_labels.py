@@ -9,12 +9,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from asktoact.cli.main import main
+from asktoact.grounding.answers import parse_answer
 from asktoact.grounding.labels import (
     SLOTS,
     append_clarification,
     canonicalize,
     extract_attributes,
-    parse_answer,
     parse_label,
 )
 
