@@ -15,6 +15,7 @@ import sys
 
 from asktoact.base import AskToActError
 from asktoact.cli.args import check_output, positive_int, seed_int
+from asktoact.cli.multimodal import add_embedded_flag, register_frame_encoder, run_embedded_frames
 from asktoact.cli.options import SCOUT_ROOT_HELP, scout_root_of
 from asktoact.grounding.data import write_splits
 from asktoact.grounding.scout import SCOUT_ROOT_ENV
@@ -53,6 +54,7 @@ def register(subparsers) -> None:
     fetch.set_defaults(func=run_fetch)
 
     _register_frames(sub)
+    register_frame_encoder(sub)  # the multimodal models' default frame CNN (issue 13)
 
 
 def _register_frames(sub: argparse._SubParsersAction) -> None:
@@ -72,6 +74,7 @@ def _register_frames(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--trials", nargs="*", default=None, help="only these trials (default: all)")
     p.add_argument("--no-frames", action="store_true", help="poses and statuses only, no PNGs")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_embedded_flag(p)
     p.set_defaults(func=run_frames)
 
 
@@ -113,6 +116,9 @@ def run_fetch(args: argparse.Namespace) -> int:
 def run_frames(args: argparse.Namespace) -> int:
     """Re-enact the trials and print the summary."""
     from asktoact.episodes.reenact import ReenactConfig, format_summary, reenact_all
+
+    if getattr(args, "embedded", False):
+        return run_embedded_frames(args)
 
     if args.workers < 1:
         raise AskToActError("--workers must be at least 1")
