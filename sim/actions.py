@@ -9,28 +9,18 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
-
-import numpy as np
 
 from asktoact.grounding.labels import COMPASS_YAW_DEG, Action
 from asktoact.sim import constants as C
 from asktoact.sim.controller import Motion
+from asktoact.sim.navigation import execute_face_landmark
+from asktoact.sim.navigation import execute_goto as grounded_goto
+from asktoact.sim.results import Outcome
 from asktoact.sim.world import yaw_wrap_deg
 
 if TYPE_CHECKING:
     from asktoact.sim.env import Env
-
-
-@dataclass
-class Outcome:
-    """What an executor reports: status, why, remaining error and any frames."""
-
-    status: str
-    reason: str = ""
-    error: float | None = None
-    frames: list[np.ndarray] = field(default_factory=list)
 
 
 def _from_motion(m: Motion, note: str = "") -> Outcome:
@@ -67,8 +57,6 @@ def execute_face(env: Env, a: Action) -> Outcome:
     """Turn to a compass heading, or towards a landmark resolved by grounded navigation."""
     if a.heading:
         return _turn_to(env, COMPASS_YAW_DEG[a.heading])
-    from asktoact.sim.navigation import execute_face_landmark  # imports this module
-
     return execute_face_landmark(env, a)
 
 
@@ -108,9 +96,7 @@ def execute_cancel(env: Env, a: Action) -> Outcome:
 
 def execute_goto(env: Env, a: Action) -> Outcome:
     """Go to a place: resolved, planned and driven by :mod:`asktoact.sim.navigation`."""
-    from asktoact.sim.navigation import execute_goto as grounded  # imports this module
-
-    return grounded(env, a)
+    return grounded_goto(env, a)
 
 
 def execute_unparsed(env: Env, a: Action) -> Outcome:

@@ -18,9 +18,9 @@ import re
 from typing import TYPE_CHECKING
 
 from asktoact.grounding.labels import Action, parse_label
-from asktoact.sim.actions import Outcome
 from asktoact.sim.landmarks import Target, Unresolved, resolve
 from asktoact.sim.places import PlaceGraph, build_place_graph
+from asktoact.sim.results import Outcome
 from asktoact.sim.world import heading_to, yaw_wrap_deg
 
 if TYPE_CHECKING:
@@ -28,7 +28,8 @@ if TYPE_CHECKING:
 
 MIN_SEGMENT_M = 0.03  # waypoints closer than this are skipped
 MIN_TURN_DEG = 0.5  # heading changes smaller than this are not turned
-BACK_OFF_M = 0.15  # reverse this far when a turn towards a waypoint is blocked, then retry
+TURN_BACK_OFF_M = 0.15  # reverse this far when a turn towards a waypoint is blocked, then retry
+# (re-enactment backs off a wall after a blocked move by its own WALL_BACK_OFF_M: another job)
 _RUN_ON = re.compile(r"\s+(?=(?:move|turn|go|stop|face|send|take|image|photo)\b)")
 _HEADING_DISTANCE = re.compile(
     r"^(?P<h>north|south|east|west|north ?east|north ?west|south ?east|south ?west)\s+(?P<d>.+)$"
@@ -92,7 +93,7 @@ def follow(env: Env, waypoints: list[tuple[float, float]]) -> Outcome:
             continue
         turned = turn_to(env, heading_to(p["x"], p["y"], x, y))
         if turned.status == "blocked":  # a corner swept into something: back off, try again
-            env.controller.move(-BACK_OFF_M)
+            env.controller.move(-TURN_BACK_OFF_M)
             p = env.pose
             turned = turn_to(env, heading_to(p["x"], p["y"], x, y))
             dist = math.hypot(x - p["x"], y - p["y"])

@@ -14,10 +14,26 @@ from dataclasses import dataclass, field
 import numpy as np
 
 STATUSES = ("ok", "blocked", "timeout", "unsupported", "unresolved")
+POSE_DECIMALS = 6
+"""Decimals of a pose in an execution result (micrometres, micro-degrees)."""
+RECORD_POSE_DECIMALS = 4
+"""Decimals of a pose in the frames index and in execution-scoring results (0.1 mm)."""
 
 
-def _pose_json(pose: dict) -> dict:
-    return {k: round(float(v), 6) for k, v in pose.items()}
+def round_pose(pose: dict, decimals: int = POSE_DECIMALS) -> dict:
+    """A pose as plain floats rounded to ``decimals``: the one pose-rounding helper (execution
+    results keep 6 decimals; the frames index and execution scoring keep 4)."""
+    return {k: round(float(v), decimals) for k, v in pose.items()}
+
+
+@dataclass
+class Outcome:
+    """What an executor reports: status, why, remaining error and any frames."""
+
+    status: str
+    reason: str = ""
+    error: float | None = None
+    frames: list[np.ndarray] = field(default_factory=list)
 
 
 @dataclass
@@ -40,8 +56,8 @@ class ActionResult:
             "action": self.action,
             "status": self.status,
             "reason": self.reason,
-            "start_pose": _pose_json(self.start_pose),
-            "end_pose": _pose_json(self.end_pose),
+            "start_pose": round_pose(self.start_pose),
+            "end_pose": round_pose(self.end_pose),
             "sim_seconds": round(self.sim_seconds, 4),
             "wall_seconds": round(self.wall_seconds, 4),
             "frames": len(self.frames),
@@ -71,8 +87,8 @@ class ExecResult:
         out = {
             "label": self.label,
             "status": self.status,
-            "start_pose": _pose_json(self.start_pose),
-            "end_pose": _pose_json(self.end_pose),
+            "start_pose": round_pose(self.start_pose),
+            "end_pose": round_pose(self.end_pose),
             "sim_seconds": round(self.sim_seconds, 4),
             "wall_seconds": round(self.wall_seconds, 4),
             "actions": [a.to_dict() for a in self.actions],
@@ -83,7 +99,7 @@ class ExecResult:
             "skipped": list(self.skipped),
         }
         if trajectory:
-            out["trajectory"] = [_pose_json(s) for s in self.trajectory]
+            out["trajectory"] = [round_pose(s) for s in self.trajectory]
         return out
 
 

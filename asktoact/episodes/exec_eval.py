@@ -33,6 +33,7 @@ import numpy as np
 from asktoact.base import ArtifactError, AskToActError
 from asktoact.episodes.record import EpisodeRecord
 from asktoact.episodes.record import read_episodes as read_records
+from asktoact.sim.results import RECORD_POSE_DECIMALS, round_pose
 
 POLICIES = {"always_act": "top1", "ask_to_act": "final"}  # summary name -> result key
 # Policies and their labels come from the record: always-act is EpisodeRecord.top1 (the top
@@ -169,7 +170,7 @@ def strict_match(pred: dict, gold: dict, pred_label: str, gold_label: str,
 
 
 def _pose_json(p: dict) -> dict:
-    return {k: round(float(v), 4) for k, v in p.items()}
+    return round_pose(p, RECORD_POSE_DECIMALS)
 
 
 def evaluate_one(env, ep: EpisodeRecord, pose: dict, cfg: ExecEvalConfig) -> dict:

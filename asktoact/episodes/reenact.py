@@ -28,9 +28,11 @@ from asktoact.grounding.scout import list_trials
 from asktoact.sim import constants as C
 from asktoact.sim.config import SimConfig
 from asktoact.sim.env import Env, make_env
+from asktoact.sim.results import RECORD_POSE_DECIMALS, round_pose
 
 NO_IMAGE = "__no_image__"
-BACK_OFF_M = 0.1  # metres driven away from a wall after a blocked move
+WALL_BACK_OFF_M = 0.1  # metres driven away from a wall after a blocked move (SCOUT's navigator
+# stopped short of walls; navigation's TURN_BACK_OFF_M, for a blocked turn, is another job)
 
 
 @dataclass
@@ -79,10 +81,6 @@ def trial_steps(scout_root: str | Path, trial: str) -> list[dict]:
     return rows
 
 
-def _pose(p: dict) -> dict:
-    return {k: round(float(v), 4) for k, v in p.items()}
-
-
 def reenact_trial(
     scout_root: str | Path,
     trial: str,
@@ -109,7 +107,7 @@ def _step(env: Env, world: str, row: dict, cfg: ReenactConfig, out_dir) -> dict 
     if row["in_dataset"]:
         record = {
             "id": row["id"], "trial": row["trial"], "world": world, "label": row["label"],
-            "kind": action_kind(row["label"]), "pose": _pose(pose), "room": room,
+            "kind": action_kind(row["label"]), "pose": round_pose(pose, RECORD_POSE_DECIMALS), "room": room,
             "frame": None, "file_name": row["file_name"],
         }  # fmt: skip
         if cfg.frames and out_dir is not None and env.renderer.available:
@@ -126,14 +124,14 @@ def _step(env: Env, world: str, row: dict, cfg: ReenactConfig, out_dir) -> dict 
     record.update(
         status=result.status,
         reason=first_bad.reason if first_bad else "",
-        end_pose=_pose(result.end_pose),
+        end_pose=round_pose(result.end_pose, RECORD_POSE_DECIMALS),
         sim_seconds=round(result.sim_seconds, 3),
         wall_seconds=round(time.perf_counter() - t0, 4),
     )
     return record
 
 
-def back_off(env: Env, action: dict, metres: float = BACK_OFF_M) -> None:
+def back_off(env: Env, action: dict, metres: float = WALL_BACK_OFF_M) -> None:
     """After a blocked drive, back away from the contact, as SCOUT's robot navigator stopped
     short of walls; the next row then starts free instead of pressed against the wall."""
     if action.get("kind") not in ("move", "goto"):
