@@ -6,6 +6,10 @@ from dataclasses import dataclass
 
 from asktoact.sim import constants as C
 
+RESET_SEED = 0
+"""The seed every episode's ``Env.reset`` gets unless told otherwise (the runner, the demo,
+``run``, re-enactment); the start pose is exact unless ``pose_noise_*`` adds noise."""
+
 
 @dataclass
 class SimConfig:

@@ -26,7 +26,7 @@ from asktoact.grounding.frames import frame_relpath
 from asktoact.grounding.labels import parse_label
 from asktoact.grounding.scout import list_trials
 from asktoact.sim import constants as C
-from asktoact.sim.config import SimConfig
+from asktoact.sim.config import RESET_SEED, SimConfig
 from asktoact.sim.env import Env, make_env
 from asktoact.sim.results import RECORD_POSE_DECIMALS, round_pose
 
@@ -41,7 +41,7 @@ class ReenactConfig:
 
     size: int = 224  # square front-camera frame (px)
     frames: bool = True  # False: poses and statuses only, no PNGs (photos still render, tiny)
-    seed: int = 0  # reset seed (the start pose is exact unless SimConfig adds noise)
+    seed: int = RESET_SEED  # reset seed (the start pose is exact unless SimConfig adds noise)
 
     def __post_init__(self) -> None:
         if not 16 <= self.size <= 2048:

@@ -26,6 +26,7 @@ from asktoact.episodes.dialogue import (
     REJECTED,
     Answer,
     read_person_answer,
+    refuses,
     rejected_words,
     said_before_acting,
     unknown_place,
@@ -33,6 +34,7 @@ from asktoact.episodes.dialogue import (
 from asktoact.episodes.record import EpisodeRecord
 from asktoact.grounding.labels import canonicalize
 from asktoact.policy import oracle_answer
+from asktoact.sim.config import RESET_SEED
 from asktoact.sim.render import RenderUnavailable
 
 
@@ -124,7 +126,7 @@ EpisodeResult = EpisodeRecord  # the runner's older name for the one episode rec
 class RunnerConfig:
     """How episodes run."""
 
-    seed: int = 0  # reset seed of every episode
+    seed: int = RESET_SEED  # reset seed of every episode
     use_frames: bool = True  # give the command-time frame to models that read images
     record_frames: bool = True  # log command-time and after-action frames
 
@@ -200,7 +202,7 @@ class EpisodeRunner:
         probs = self._probs(spec.instruction, frame if self.config.use_frames else None)
         t["grounding"] = time.perf_counter()
         decision = self.agent.decide(probs, self.classes, spec.instruction)
-        refused = self.reject is not None and self.reject.refuses(probs, spec.instruction)
+        refused = self.reject is not None and refuses(self.reject, probs, spec.instruction)
         place = None if refused or self.reject is None else unknown_place(
             spec.instruction, decision.top_labels[0], self.env)  # fmt: skip
         answer = Answer(None, None)

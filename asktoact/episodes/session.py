@@ -13,6 +13,7 @@ from dataclasses import asdict, dataclass
 
 from asktoact.base import AskToActError
 from asktoact.episodes.record import EpisodeRecord
+from asktoact.sim.config import RESET_SEED
 
 
 @dataclass
@@ -22,10 +23,10 @@ class SessionConfig:
     model: str | None = None  # model folder; None: the cached demo model (demo only)
     policy: str | None = None  # policy.json of `ask-to-act eval`; None: a margin threshold
     tau: float | None = None  # ask threshold, overrides the policy's
-    mechanism: str | None = None  # prune | rerun, overrides the policy's
+    mechanism: str | None = None  # prune | rerun | fill; None: fill for a person, else the policy's
     world: str = "main"  # registered world name or a spec .toml path
     start: str | None = None  # start place or room; None: the world's default start
-    seed: int = 0  # reset seed of every episode (the runner's)
+    seed: int = RESET_SEED  # reset seed of every episode (the runner's)
     size: str = "320x240"  # camera frame size WxH (the viewer's frames; the sim's default)
 
     def frame_size(self) -> tuple[int, int]:
@@ -39,20 +40,22 @@ class SessionConfig:
         return w, h
 
 
-def open_session(cfg: SessionConfig, answers, recording=None, log: Callable = print):
+def open_session(
+    cfg: SessionConfig, answers, recording=None, log: Callable = print, *, person: bool = False
+):
     """(runner, start): model, agent, env (reset at the start) and recorder, wired together.
 
     ``recording`` is a :class:`~asktoact.recording.recorder.RecordingConfig` or None; its
     ``focus`` is the whole house (the world's bounds) when it has none."""
     from dataclasses import replace
 
-    from asktoact.episodes.demo import load_or_demo_model, make_agent
+    from asktoact.episodes.demo import live_reject, load_or_demo_model, make_agent
     from asktoact.episodes.runner import EpisodeRunner, RunnerConfig
     from asktoact.sim import SimConfig, make_env
 
     model = load_or_demo_model(cfg.model, log=log)
     try:
-        agent = make_agent(cfg.policy, cfg.tau, cfg.mechanism)
+        agent = make_agent(cfg.policy, cfg.tau, cfg.mechanism, live=person)
         w, h = cfg.frame_size()
         env = make_env(cfg.world, config=SimConfig(width=w, height=h))
     except ValueError as exc:
@@ -66,7 +69,10 @@ def open_session(cfg: SessionConfig, answers, recording=None, log: Callable = pr
         if recording.focus is None:  # the 3D view opens framed on the whole house
             recording = replace(recording, focus=tuple(float(v) for v in env.world.bounds()))
         recorder = Recorder(recording)
-    runner = EpisodeRunner(model, agent, env, answers, recorder, RunnerConfig(seed=cfg.seed))
+    # A person at the loop (the demo) gets the reject option and the unknown-place check.
+    reject = live_reject(model, cfg.policy, cfg.model) if person else None
+    runner = EpisodeRunner(model, agent, env, answers, recorder, RunnerConfig(seed=cfg.seed),
+                           reject=reject)  # fmt: skip
     return runner, start
 
 
