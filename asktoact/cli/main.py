@@ -32,6 +32,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "asktoact.cli.demo",  # demo
     "asktoact.cli.run",  # run
     "asktoact.cli.bench",  # bench <target>
+    "asktoact.cli.view",  # view FILE.rrd (open, list, screenshot, video of a recording)
 )
 
 

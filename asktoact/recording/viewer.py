@@ -37,6 +37,17 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
+def require_free_port(port: int, flag: str) -> None:
+    """A clear error naming ``port`` and the option that sets it when the port is taken."""
+    with socket.socket() as s:
+        try:
+            s.bind(("127.0.0.1", int(port)))
+        except OSError:
+            raise AskToActError(
+                f"port {port} on 127.0.0.1 is in use: pass {flag} with a free port"
+            ) from None
+
+
 def _rerun_cli() -> str:
     exe = shutil.which("rerun")
     if exe is None:
@@ -101,7 +112,7 @@ class WebViewerServer:
 
     def __init__(self, source: str | Path, web_port: int | None = None,
                  grpc_port: int | None = None, log_path: str | Path | None = None,
-                 renderer: str | None = None):  # fmt: skip
+                 renderer: str | None = None, fragment: str = ""):  # fmt: skip
         self.live = str(source).startswith(("rerun://", "rerun+http://", "rerun+https://"))
         if not self.live and not Path(source).is_file():
             raise AskToActError(f"recording not found: {source}")
@@ -109,6 +120,7 @@ class WebViewerServer:
         self.grpc_port = None if self.live else (grpc_port or free_port())
         self.source = str(source)
         self.log_path, self.renderer = log_path, renderer
+        self.fragment = fragment  # e.g. "#when=episode@3": where the page opens the recording
         self.process: _Process | None = None
 
     @property
@@ -120,10 +132,14 @@ class WebViewerServer:
     def url(self) -> str:
         """The page that opens the recording."""
         extra = f"&renderer={self.renderer}" if self.renderer else ""
-        return f"http://127.0.0.1:{self.web_port}/?url={quote(self.grpc_url, safe='')}{extra}"
+        source = quote(self.grpc_url + self.fragment, safe="")
+        return f"http://127.0.0.1:{self.web_port}/?url={source}{extra}"
 
     def start(self, timeout: float = 30.0) -> WebViewerServer:
         """Start the server and wait until its page answers."""
+        require_free_port(self.web_port, "--web-port")
+        if self.grpc_port is not None:
+            require_free_port(self.grpc_port, "--grpc-port")
         args = ["--serve-web", "--bind", "127.0.0.1", "--web-viewer-port", str(self.web_port)]
         if not self.live:
             args += ["--port", str(self.grpc_port)]
@@ -181,6 +197,28 @@ def spawn_native_viewer(port: int, timeout: float = 15.0) -> str:
     raise AskToActError(
         f"the native rerun viewer did not listen on port {port} within {timeout:.0f} s"
     )
+
+
+def open_in_native_viewer(rrd: Path, port: int, timeline: str, time_s: float) -> str:
+    """Open ``rrd`` in a new native viewer window (127.0.0.1:``port``) with the time cursor at
+    ``time_s`` on ``timeline``; the window outlives this process. Returns its gRPC URL."""
+    from rerun.experimental import ViewerClient
+
+    if not rrd.is_file():
+        raise AskToActError(f"recording not found: {rrd}")
+    if sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    ):
+        raise AskToActError(
+            "the native viewer needs a display (DISPLAY or WAYLAND_DISPLAY is unset); use "
+            "--serve for the web viewer, or --screenshot / --video"
+        )
+    require_free_port(port, "--grpc-port")
+    url = spawn_native_viewer(port)
+    client = ViewerClient.connect(url)
+    client.open(str(rrd.resolve()))
+    client.set_time(timeline, duration=float(time_s), play_state="paused")
+    return url
 
 
 def _connect(port: int, process: _Process, timeout: float):

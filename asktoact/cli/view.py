@@ -1,0 +1,179 @@
+"""``ask-to-act view FILE.rrd``: open, list, screenshot or export an existing recording.
+
+Nothing is re-run: every mode reads the ``.rrd`` as it is.
+
+- (default) the native Rerun viewer, bound to 127.0.0.1 (needs a display); ``--serve`` the web
+  viewer on 127.0.0.1 instead, until Ctrl-C;
+- ``--episode N`` opens at episode N (the end of it, where both frames are logged);
+- ``--list`` prints the episode index (``--json``: one JSON object per episode);
+- ``--screenshot PNG`` saves a headless-viewer picture (``--views``: one PNG per view too);
+- ``--video MP4`` exports the camera frames, a top-down map and a caption of ``--episode N`` or
+  ``--episode A-B`` (default: every episode) with OpenCV.
+
+Results (the index, what was written) go to stdout; where the viewer runs goes to stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from asktoact.base import AskToActError
+from asktoact.cli.args import check_output, port, positive_int
+
+INDEX_KEYS = ("id", "command", "asked", "question", "answer", "final", "gold", "correct",
+              "status")  # fmt: skip
+
+
+def register(sub) -> None:
+    """Add the ``view`` command."""
+    p = sub.add_parser("view", help="open, list, screenshot or export an existing recording")
+    p.add_argument("recording", metavar="FILE.rrd", help="a recording of demo, run or sim")
+    p.add_argument("--episode", default=None, metavar="N|A-B",
+                   help="episode to open or screenshot, or a range A-B for --video "
+                        "(default: the last episode that asked; every episode for --video)")  # fmt: skip
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--serve", action="store_true", help="web viewer on 127.0.0.1")
+    mode.add_argument("--list", action="store_true", help="print the episode index")
+    mode.add_argument("--screenshot", metavar="FILE.png", help="headless-viewer picture")
+    mode.add_argument("--video", metavar="FILE.mp4", help="MP4 of the episodes' frames")
+    p.add_argument("--json", action="store_true", help="with --list: JSON lines")
+    p.add_argument("--views", action="store_true", help="with --screenshot: each view too")
+    p.add_argument("--size", default="1600x900", help="with --screenshot: window size WxH")
+    p.add_argument("--fps", type=positive_int, default=10, help="with --video: frames per second")
+    p.add_argument("--web-port", type=port, default=9090, help="with --serve: the page's port")
+    p.add_argument("--grpc-port", type=port, default=9877,
+                   help="the viewer's gRPC port (--serve: the file's server)")  # fmt: skip
+    p.set_defaults(func=run_view)
+
+
+def _say(text: str) -> None:
+    print(text, file=sys.stderr, flush=True)
+
+
+def episode_range(text: str | None, count: int) -> range | None:
+    """``"N"`` -> range(N, N + 1), ``"A-B"`` -> range(A, B + 1) within ``count`` episodes."""
+    if text is None:
+        return None
+    try:
+        a, _, b = text.partition("-")
+        lo, hi = int(a), int(b) if b else int(a)
+    except ValueError:
+        raise AskToActError(f"--episode takes N or A-B, got {text!r}") from None
+    if not 0 <= lo <= hi < count:
+        raise AskToActError(f"--episode {text}: the recording has episodes 0..{count - 1}")
+    return range(lo, hi + 1)
+
+
+def index_rows(records: list[dict]) -> list[dict]:
+    """The episode index of a recording's records, one dict of display strings per episode."""
+    from asktoact.recording.rows import index_row
+
+    return [{"episode": r["_episode"], **dict(zip(INDEX_KEYS, index_row(r).values(), strict=True))}
+            for r in records]  # fmt: skip
+
+
+def index_json(rec: dict) -> dict:
+    """One episode of the index as typed JSON (booleans, null where unknown)."""
+    question = (rec.get("question") or {}).get("text") if rec.get("asked") else None
+    return {"episode": rec["_episode"], "id": rec.get("id"), "command": rec.get("instruction"),
+            "asked": bool(rec.get("asked")), "question": question,
+            "answer": rec.get("answer_text"), "answer_value": rec.get("answer_value"),
+            "final": rec.get("final_label"), "gold": rec.get("gold_label"),
+            "correct": rec.get("correct"), "status": rec.get("status")}  # fmt: skip
+
+
+def _table(rows: list[dict]) -> str:
+    """The index as an aligned text table (long cells cut to 38 characters)."""
+    keys = ["episode", *INDEX_KEYS]
+    cells = [[str(r[k]) if len(str(r[k])) <= 38 else str(r[k])[:37] + "…" for k in keys]
+             for r in rows]  # fmt: skip
+    widths = [max(len(k), *(len(c[i]) for c in cells)) for i, k in enumerate(keys)]
+    lines = ["  ".join(k.ljust(w) for k, w in zip(keys, widths, strict=True))]
+    lines += ["  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)) for row in cells]
+    return "\n".join(line.rstrip() for line in lines)
+
+
+def _records(path: str) -> list[dict]:
+    from asktoact.recording.readback import episode_records
+
+    records = episode_records(path)
+    if not records:
+        raise AskToActError(f"{path} holds no episodes (record one with `ask-to-act demo`)")
+    return records
+
+
+def _chosen(records: list[dict], wanted: range | None) -> dict:
+    if wanted is not None:
+        return records[wanted.start]
+    asked = [r for r in records if r.get("asked")]
+    return (asked or records)[-1]
+
+
+def run_view(args: argparse.Namespace) -> int:
+    """``ask-to-act view``."""
+    check_output(args.screenshot, option="--screenshot", suffix=".png")
+    check_output(args.video, option="--video", suffix=".mp4")
+    if args.video:  # the folder must exist for OpenCV's writer
+        Path(args.video).expanduser().parent.mkdir(parents=True, exist_ok=True)
+    records = _records(args.recording)
+    wanted = episode_range(args.episode, len(records))
+    if args.list:
+        chosen = records if wanted is None else [records[i] for i in wanted]
+        if args.json:
+            print("\n".join(json.dumps(index_json(r), ensure_ascii=False) for r in chosen))
+        else:
+            print(_table(index_rows(chosen)))
+        return 0
+    if args.video:
+        from asktoact.recording.video import export_video
+
+        print(json.dumps(export_video(args.recording, args.video, wanted, fps=args.fps)))
+        return 0
+    chosen = _chosen(records, wanted)
+    if args.screenshot:
+        return _screenshot(args, chosen)
+    if args.serve:
+        return _serve(args, chosen)
+    return _native(args, chosen)
+
+
+def _screenshot(args, rec: dict) -> int:
+    from asktoact.recording.paths import TIMELINE_SIM
+    from asktoact.recording.viewer import screenshot_recording
+
+    shots = screenshot_recording(args.recording, args.screenshot, timeline=TIMELINE_SIM,
+                                 time_s=rec["_end"], size=args.size, views=args.views)  # fmt: skip
+    print(json.dumps({"episode": rec["_episode"], "sim_time": rec["_end"],
+                      "screenshots": {k: str(v) for k, v in shots.items()}}))  # fmt: skip
+    return 0
+
+
+def _serve(args, rec: dict) -> int:
+    import time
+
+    from asktoact.recording.paths import TIMELINE_EPISODE
+    from asktoact.recording.viewer import WebViewerServer
+
+    fragment = f"#when={TIMELINE_EPISODE}@{rec['_episode']}"
+    server = WebViewerServer(args.recording, web_port=args.web_port, grpc_port=args.grpc_port,
+                             fragment=fragment)  # fmt: skip
+    with server:
+        _say(f"web viewer: {server.url}\nserving {args.recording} until Ctrl-C")
+        try:
+            while server.process is not None and server.process.alive():
+                time.sleep(0.5)
+        except KeyboardInterrupt:
+            pass
+    return 0
+
+
+def _native(args, rec: dict) -> int:
+    from asktoact.recording.paths import TIMELINE_SIM
+    from asktoact.recording.viewer import open_in_native_viewer
+
+    url = open_in_native_viewer(Path(args.recording), args.grpc_port, TIMELINE_SIM, rec["_end"])
+    _say(f"native viewer: {url} (episode {rec['_episode']}); close its window to end it")
+    return 0
