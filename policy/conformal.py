@@ -108,19 +108,35 @@ class ConformalSets:
         return cls(score, binning, bins, scores, bins[gold[keep]])
 
     def p_values(self, probs: np.ndarray) -> np.ndarray:
-        """(N, C) non-smoothed conformal p-values (crepes), label-conditional per category."""
-        from crepes import ConformalClassifier
+        """(N, C) non-smoothed conformal p-values, label-conditional per category.
 
+        crepes computes the p-value of every distinct calibration score (its ``predict_p``,
+        non-smoothed: (#{calibration >= s} + 1) / (n + 1)); that step function is then read at
+        each test score by a sorted lookup (crepes scores one cell at a time, about 40 s per
+        1,300 x 690 split; the lookup gives the same numbers in well under a second).
+        """
         alphas = nonconformity(probs, self.score)
-        if self.binning == "marginal":
-            return ConformalClassifier().fit(self.cal_scores).predict_p(alphas, smoothing=False)
-        cc = ConformalClassifier().fit(self.cal_scores, bins=self.cal_bins)
         out = np.empty_like(alphas)
         for b in np.unique(self.label_bins):
             cols = np.flatnonzero(self.label_bins == b)
-            out[:, cols] = cc.predict_p(alphas[:, cols], bins=np.full(len(alphas), b),
-                                        smoothing=False)  # fmt: skip
+            out[:, cols] = self._lookup(alphas[:, cols], int(b))
         return out
+
+    def _lookup(self, scores: np.ndarray, category: int) -> np.ndarray:
+        """p-values of test scores in one Mondrian category, from crepes' step function."""
+        from crepes import ConformalClassifier
+
+        mondrian = self.binning != "marginal"
+        cal = self.cal_scores[self.cal_bins == category] if mondrian else self.cal_scores
+        if len(cal) == 0:  # no calibration row in the category: nothing can be rejected
+            return np.ones_like(scores)
+        grid = np.unique(cal)
+        cc = ConformalClassifier().fit(cal, bins=np.full(len(cal), category) if mondrian else None)
+        bins = np.full(len(grid), category) if mondrian else None
+        at_grid = cc.predict_p(grid[:, None], bins=bins, smoothing=False)[:, 0]
+        # p(s) = p(smallest calibration score >= s); above every calibration score: 1 / (n + 1)
+        k = np.searchsorted(grid, scores, side="left")
+        return np.append(at_grid, 1.0 / (len(cal) + 1))[k]
 
 
 def label_bins(train_counts, cal_gold: np.ndarray, binning: str, min_class_rows: int) -> np.ndarray:
@@ -155,28 +171,27 @@ def set_outcomes(pvals: np.ndarray, probs: np.ndarray, golds: Sequence[str], ind
         raise ValueError(f"empty must be one of {EMPTY_RULES}, got {empty!r}")
     member = np.asarray(pvals) >= alpha  # not rejected at level alpha (crepes' predict_set rule)
     classes = index.classes
-    sizes, covered, asked, correct = [], [], [], []
+    position = {c: i for i, c in enumerate(classes)}
+    gold_idx = np.array([position.get(g, -1) for g in golds], dtype=np.int64)
+    rows = np.arange(len(gold_idx))
+    covered = (gold_idx >= 0) & member[rows, np.maximum(gold_idx, 0)]
+    asked, correct = np.zeros(len(rows), bool), np.zeros(len(rows), bool)
     cache = {} if cache is None else cache
     for i, (p, gold) in enumerate(zip(np.asarray(probs), golds, strict=True)):
         members = np.flatnonzero(member[i])
         if len(members) == 0 and empty == "ask":
             members = np.argsort(-p, kind="stable")[:2]
-        ask = len(members) > 1
-        if ask:
+        asked[i] = len(members) > 1
+        if asked[i]:
             key = (i, members.tobytes())  # the same set at neighbouring alphas: one question
             if key not in cache:
-                cache[key] = oracle_resolve(
-                    p, best_question(p, index, members), gold, index, members
-                )
+                question = best_question(p, index, members)
+                cache[key] = oracle_resolve(p, question, gold, index, members)
             final = cache[key]
         else:
             final = int(members[0]) if len(members) else int(np.argmax(p))
-        sizes.append(int(member[i].sum()))
-        covered.append(gold in {classes[m] for m in np.flatnonzero(member[i])})
-        asked.append(ask)
-        correct.append(classes[final] == gold)
-    return SetOutcomes(float(alpha), np.array(sizes), np.array(covered), np.array(asked),
-                       np.array(correct))  # fmt: skip
+        correct[i] = classes[final] == gold
+    return SetOutcomes(float(alpha), member.sum(axis=1), covered, asked, correct)
 
 
 def coverage_table(outcomes: SetOutcomes, gold_buckets: Sequence[str]) -> dict:

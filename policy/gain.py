@@ -25,6 +25,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -121,7 +122,7 @@ def _closed_target(p: np.ndarray, ids: np.ndarray, top: float) -> tuple[float, t
     named = tuple(int(t) for t in named if best[t] > 0)
     if len(named) < 2:
         return 0.0, named
-    rest = p[~np.isin(ids, named)]
+    rest = p[(ids != named[0]) & (ids != named[1])]
     return float(best[list(named)].sum() + (rest.max() if len(rest) else 0.0) - top), named
 
 
@@ -185,10 +186,18 @@ def resolve(p: np.ndarray, question: SlotQuestion, answer: str | None, index: Sl
     return int(np.flatnonzero(pool)[np.argmax(p[pool])])
 
 
+@lru_cache(maxsize=262144)
+def _oracle(slot: str, options: tuple[str, ...], proposed: str | None, gold: str) -> str:
+    """The oracle's answer (cached: the same question about the same gold recurs across alphas;
+    the answer does not depend on the question's words)."""
+    question = SlotQuestion(slot, 0.0, options, proposed).question(proposed or "")
+    return oracle_answer(question, gold)
+
+
 def oracle_resolve(p, question: SlotQuestion, gold: str, index: SlotIndex, members=None) -> int:
     """Ask ``question``, take the oracle's answer for ``gold``, prune: the final label index."""
-    top_label = index.classes[int(np.argmax(p))]
-    return resolve(p, question, oracle_answer(question.question(top_label), gold), index, members)
+    answer = _oracle(question.slot, question.options, question.proposed, gold)
+    return resolve(p, question, answer, index, members)
 
 
 @dataclass
