@@ -155,12 +155,25 @@ def embed_frames(encoder: ImageEncoder, frames: Sequence, *, cache: bool = True)
         mask[arrays] = 1.0
     with_path = [i for i, r in enumerate(records) if r.get("image") is None and r.get("path")]
     unique = sorted({records[i]["path"] for i in with_path})
-    if unique:
-        vecs, _ = embed_paths(encoder, unique, cache=cache and len(unique) > 1)
-        where = {p: j for j, p in enumerate(unique)}
-        emb[with_path] = vecs[[where[records[i]["path"]] for i in with_path]]
-        mask[with_path] = 1.0
+    keys = {p: _memo_key(encoder, p) for p in unique}
+    todo = [p for p in unique if keys[p] not in _MEMO]
+    if todo:
+        vecs, _ = embed_paths(encoder, todo, cache=cache and len(todo) > 1)
+        _MEMO.update({keys[p]: v for p, v in zip(todo, vecs, strict=True)})
+    for i in with_path:
+        emb[i] = _MEMO[keys[records[i]["path"]]]
+        mask[i] = 1.0
     return emb, mask
+
+
+_MEMO: dict[tuple, np.ndarray] = {}
+"""Embeddings computed in this process, keyed like the disk cache (encoder, path, size, mtime):
+a live query of an already embedded frame is a lookup."""
+
+
+def _memo_key(encoder: ImageEncoder, path: str) -> tuple:
+    st = os.stat(path)
+    return (encoder.fingerprint, path, st.st_size, st.st_mtime_ns)
 
 
 def describe_encoder(encoder: ImageEncoder) -> dict:

@@ -157,10 +157,17 @@ class CnnEncoder(ImageEncoder):
         import torch
 
         out = np.zeros((len(images), self.dim), dtype=np.float32)
-        with torch.inference_mode():
-            for start in range(0, len(images), 256):
-                batch = cnn_input(images[start : start + 256])
-                out[start : start + len(batch)] = self.net(batch).numpy()
+        threads = torch.get_num_threads()
+        # one thread: this small network runs ~20x slower when torch's threads contend with
+        # other processes on a small CPU (measured 230 ms vs 10 ms per frame on 2 busy cores)
+        torch.set_num_threads(1)
+        try:
+            with torch.inference_mode():
+                for start in range(0, len(images), 256):
+                    batch = cnn_input(images[start : start + 256])
+                    out[start : start + len(batch)] = self.net(batch).numpy()
+        finally:
+            torch.set_num_threads(threads)
         return out
 
 

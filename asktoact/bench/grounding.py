@@ -45,6 +45,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--steps", type=positive_int, default=20, help="speed study: steps per option"
     )
     parser.add_argument("--json", action="store_true", help="print JSON lines instead of a table")
+    parser.add_argument("--frames", default="", metavar="DIR",
+                        help="tfidf_image/fusion: frames folder (default $ASKTOACT_FRAMES)")  # fmt: skip
+    parser.add_argument("--image-encoder", default="default",
+                        help="tfidf_image/fusion: image encoder (default: the shipped frame CNN)")  # fmt: skip
 
 
 def _peak_mib() -> float:
@@ -76,9 +80,11 @@ def _bench_one(job: dict) -> dict:
     """One model in a fresh process: train (or load), then latency and throughput."""
     import torch
 
+    from asktoact.bench.multimodal import multimodal_latency
     from asktoact.grounding.data import load_splits
     from asktoact.grounding.models import load_model, make_model
     from asktoact.grounding.models.training import fit_timed, prepare_rows
+    from asktoact.grounding.observations import observe_splits
 
     if job["threads"]:
         torch.set_num_threads(job["threads"])
@@ -91,12 +97,17 @@ def _bench_one(job: dict) -> dict:
         rows = prepare_rows(splits, job["clar_aug"], 42)["train"]
         rows = rows[: job["limit"]] if job["limit"] else rows
         config = {}
-        if job["kind"] == "transformer":
+        if job["kind"] in ("transformer", "fusion"):
             config = {"epochs": job["epochs"], "progress": False, "text_model": job["text_model"]}
+        if job["kind"] in ("tfidf_image", "fusion"):  # multimodal (issue 13)
+            config.update(image_encoder=job["image_encoder"], frames=job["frames"])
         clf = make_model(job["kind"], config or None)
+        rows = observe_splits(clf, {"train": rows}, predicted=False)["train"]
         result["train_rows"] = len(rows)
         result["train_seconds"] = round(fit_timed(clf, rows, None), 2)
     result.update(_latency_and_throughput(clf, texts, job["repeats"]))
+    held = observe_splits(clf, {"validation": (splits["validation"] or splits["train"])[:256]})
+    result.update(multimodal_latency(clf, held["validation"], job["repeats"]))
     result["peak_rss_mib"] = round(_peak_mib(), 1)
     return result
 
@@ -137,14 +148,15 @@ def run(args: argparse.Namespace) -> int:
     """Run the benchmark and print what it measured."""
     base = {"data": args.data, "epochs": args.epochs, "limit": args.limit, "threads": args.threads,
             "clar_aug": args.clar_aug, "repeats": max(args.repeats, 2),
-            "text_model": args.text_model}  # fmt: skip
+            "text_model": args.text_model, "frames": args.frames,
+            "image_encoder": args.image_encoder}  # fmt: skip
     if args.speed_study:
         _print_rows(_speed(args), args.json)
         return 0
     jobs = [dict(base, load=folder) for folder in args.load]
     if not jobs:
         kinds = [k.strip() for k in args.models.split(",") if k.strip()]
-        unknown = [k for k in kinds if k not in ("tfidf", "transformer")]
+        unknown = [k for k in kinds if k not in ("tfidf", "transformer", "tfidf_image", "fusion")]
         if unknown or not kinds:
             raise AskToActError(f"unknown model kinds: {', '.join(unknown) or '(none)'}")
         jobs = [dict(base, kind=k) for k in kinds]
