@@ -78,3 +78,22 @@ def test_set_policy_asks_splits_and_prunes_within_the_set():
     assert table["empty_rate"] == pytest.approx(1 / 3) and table["help_rate"] == pytest.approx(
         1 / 3
     )
+
+
+@pytest.mark.parametrize("binning", ["marginal", "bucket"])
+def test_p_values_equal_crepes_cell_by_cell(binning):
+    from crepes import ConformalClassifier
+
+    cal_p, cal_g = _data(2, 300)
+    test_p, _ = _data(3, 40)
+    cs = ConformalSets.fit(cal_p, cal_g, np.array([500, 50, 5, 200, 2]), binning=binning)
+    alphas = nonconformity(test_p, "lac")
+    if binning == "marginal":
+        ref = ConformalClassifier().fit(cs.cal_scores).predict_p(alphas, smoothing=False)
+    else:
+        cc = ConformalClassifier().fit(cs.cal_scores, bins=cs.cal_bins)
+        ref = np.empty_like(alphas)
+        for b in np.unique(cs.label_bins):
+            cols = np.flatnonzero(cs.label_bins == b)
+            ref[:, cols] = cc.predict_p(alphas[:, cols], bins=np.full(40, b), smoothing=False)
+    assert np.array_equal(cs.p_values(test_p), ref)
