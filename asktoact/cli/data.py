@@ -1,5 +1,6 @@
-"""``ask-to-act data build | fetch-scout | frames``: SCOUT++-style splits from the corpus or the
-embedded generator, the public corpus itself, and the command-time frames of every row.
+"""``ask-to-act data build | fetch-scout | frames | frame-encoder``: SCOUT++-style splits from
+the corpus or the embedded generator, the public corpus itself, the command-time frames of every
+row, and the multimodal models' default frame CNN (docs/grounding.md, "Multimodal").
 
 ``data frames`` re-enacts every SCOUT trial and writes ``DIR/<trial>/<utterance id>.png``,
 ``DIR/index.jsonl`` (command-time pose, gold-label execution status per row) and
@@ -10,20 +11,24 @@ embedded generator, the public corpus itself, and the command-time frames of eve
 from __future__ import annotations
 
 import argparse
+import json
 import os
-import sys
 
 from asktoact.base import AskToActError
 from asktoact.cli.args import check_output, positive_int, seed_int
-from asktoact.cli.multimodal import add_embedded_flag, register_frame_encoder, run_embedded_frames
-from asktoact.cli.options import SCOUT_ROOT_HELP, scout_root_of
-from asktoact.grounding.data import write_splits
-from asktoact.grounding.scout import SCOUT_ROOT_ENV
+from asktoact.cli.live import say
+from asktoact.cli.options import SCOUT_ROOT_HELP, add_config_options, scout_root_of
+from asktoact.grounding.data import DEFAULT_SEED, write_splits
+from asktoact.grounding.scout import GROUP_KEYS, SCOUT_ROOT_ENV
+
+QUIET_HELP = "no progress bar or notes on stderr"
 
 
 def register(subparsers) -> None:
     """Add the ``data`` command and its subcommands."""
-    parser = subparsers.add_parser("data", help="build SCOUT++-style splits, fetch the corpus")
+    parser = subparsers.add_parser(
+        "data", help="build SCOUT++-style splits, fetch the corpus, render frames"
+    )
     sub = parser.add_subparsers(dest="data_command", metavar="SUBCOMMAND")
     parser.set_defaults(func=lambda args: (parser.print_help(), 2)[1])
 
@@ -33,19 +38,17 @@ def register(subparsers) -> None:
         description="Build SCOUT++-style splits from the SCOUT corpus (--scout-root or "
         f"${SCOUT_ROOT_ENV}); with neither, write the embedded dataset.",
     )
-    build.add_argument(
-        "--scout-root", default=None, help=f"corpus root (default: ${SCOUT_ROOT_ENV})"
-    )
-    build.add_argument("--out", required=True, help="output folder")
+    build.add_argument("--scout-root", default=None, help=SCOUT_ROOT_HELP)
+    build.add_argument("--out", required=True, metavar="DIR", help="output folder")
     build.add_argument(
         "--group-by",
-        choices=("file_name", "trial", "commander"),
+        choices=GROUP_KEYS,
         default="file_name",
         help="split grouping: file_name is the paper's protocol; trial/commander are stricter",
     )
-    build.add_argument("--seed", type=seed_int, default=42, help="split seed (default 42)")
+    build.add_argument("--seed", type=seed_int, default=DEFAULT_SEED, help="split seed")
     build.add_argument("--embedded", action="store_true", help="ignore any corpus; embedded data")
-    build.add_argument("--no-progress", action="store_true", help="no progress bar")
+    build.add_argument("--quiet", action="store_true", help=QUIET_HELP)
     build.set_defaults(func=run_build)
 
     fetch = sub.add_parser("fetch-scout", help="shallow-clone the public SCOUT corpus (internet)")
@@ -54,11 +57,13 @@ def register(subparsers) -> None:
     fetch.set_defaults(func=run_fetch)
 
     _register_frames(sub)
-    register_frame_encoder(sub)  # the multimodal models' default frame CNN (issue 13)
+    _register_frame_encoder(sub)  # the multimodal models' default frame CNN
 
 
 def _register_frames(sub: argparse._SubParsersAction) -> None:
     """Add ``data frames``."""
+    from asktoact.episodes.reenact import ReenactConfig
+
     p = sub.add_parser(
         "frames",
         help="re-enact all trials in MuJoCo: one command-time PNG per row and an index",
@@ -66,15 +71,15 @@ def _register_frames(sub: argparse._SubParsersAction) -> None:
         "command-time front frame (for rows whose real iSCOUT image is absent).",
     )
     p.add_argument("--scout-root", default=None, help=SCOUT_ROOT_HELP)
-    p.add_argument("--out", required=True, help="output folder")
-    p.add_argument(
-        "--size", type=positive_int, default=224, help="square frame size in px (default 224)"
-    )
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    add_config_options(p, ReenactConfig, {"size": "square frame size in px"},
+                       types={"size": positive_int})  # fmt: skip
     p.add_argument("--workers", type=positive_int, default=2, help="parallel processes (default 2)")
     p.add_argument("--trials", nargs="*", default=None, help="only these trials (default: all)")
     p.add_argument("--no-frames", action="store_true", help="poses and statuses only, no PNGs")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    add_embedded_flag(p)
+    p.add_argument("--quiet", action="store_true", help=QUIET_HELP)
+    p.add_argument("--embedded", action="store_true",
+                   help="render the embedded dataset's rows (no corpus needed)")  # fmt: skip
     p.set_defaults(func=run_frames)
 
 
@@ -87,20 +92,20 @@ def run_build(args: argparse.Namespace) -> int:
 
         splits = build_embedded(seed=args.seed)
         stats = embedded_stats(splits, seed=args.seed)
-        print("no --scout-root or $SCOUT_ROOT: writing the embedded dataset", file=sys.stderr)
+        say(f"no --scout-root or ${SCOUT_ROOT_ENV}: writing the embedded dataset")
     else:
         from asktoact.grounding.scout import build_dataset
 
         splits, stats = build_dataset(
-            root, group_by=args.group_by, seed=args.seed, progress=not args.no_progress
+            root, group_by=args.group_by, seed=args.seed, progress=not args.quiet
         )
     write_splits(args.out, splits, stats)
     from asktoact.grounding.scout import format_skips, format_table
 
     for line in format_skips(stats):  # every skipped row counted, with file:line examples
-        print(line, file=sys.stderr)
+        say(line)
     print(format_table(stats))
-    print(f"wrote {', '.join(f'{k}.jsonl' for k in splits)} and stats.json to {args.out}")
+    say(f"wrote {', '.join(f'{k}.jsonl' for k in splits)} and stats.json to {args.out}")
     return 0
 
 
@@ -109,7 +114,7 @@ def run_fetch(args: argparse.Namespace) -> int:
     from asktoact.grounding.fetch import fetch_scout
 
     path = fetch_scout(args.dest, images=args.images)
-    print(f"SCOUT corpus in {path}; next: ask-to-act data build --scout-root {path} --out DIR")
+    say(f"SCOUT corpus in {path}; next: ask-to-act data build --scout-root {path} --out DIR")
     return 0
 
 
@@ -129,8 +134,51 @@ def run_frames(args: argparse.Namespace) -> int:
         raise AskToActError(str(exc)) from None
     summary = reenact_all(
         scout_root_of(args), args.out, config, trials=args.trials or None,
-        workers=args.workers, progress=not args.no_progress,
+        workers=args.workers, progress=not args.quiet,
     )  # fmt: skip
     print(format_summary(summary))
-    print(f"wrote {summary['frames']} frames, index.jsonl and summary.json to {args.out}")
+    say(f"wrote {summary['frames']} frames, index.jsonl and summary.json to {args.out}")
+    return 0
+
+
+def _register_frame_encoder(sub: argparse._SubParsersAction) -> None:
+    """Add ``data frame-encoder``."""
+    from asktoact.grounding.images import DEFAULT_WEIGHTS
+
+    p = sub.add_parser(
+        "frame-encoder",
+        help="train the default frame CNN on frames rendered at random poses in our worlds",
+        description="Render frames at random free poses of scenes/main.toml and train.toml "
+        "(no corpus data), train a small CNN on room, heading, wall distance ahead and doorway "
+        "in view, and write its weights (float16 safetensors) with a JSON card.",
+    )
+    p.add_argument("--out", default=str(DEFAULT_WEIGHTS), help="weights file to write")
+    p.add_argument("--frames", type=positive_int, default=8000, help="rendered frames")
+    p.add_argument("--epochs", type=positive_int, default=25)
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=run_frame_encoder)
+
+
+def run_frame_encoder(args: argparse.Namespace) -> int:
+    """Build the encoder and print its held-out target metrics."""
+    from asktoact.episodes.frame_encoder import EncoderTrainConfig, build_default_encoder
+
+    check_output(args.out)
+    cfg = EncoderTrainConfig(frames=args.frames, epochs=args.epochs, seed=args.seed)
+    card = build_default_encoder(args.out, cfg)
+    print(json.dumps(card["held_out"], indent=2))
+    say(f"wrote {args.out} and its .json card")
+    return 0
+
+
+def run_embedded_frames(args: argparse.Namespace) -> int:
+    """Render the embedded dataset's command-time frames and print the summary."""
+    from asktoact.episodes.embedded_frames import render_embedded
+    from asktoact.episodes.reenact import ReenactConfig, format_summary
+
+    check_output(args.out, folder=True)
+    summary = render_embedded(args.out, ReenactConfig(size=args.size), trials=args.trials or None,
+                              workers=args.workers, progress=not args.quiet)  # fmt: skip
+    print(format_summary(summary))
+    say(f"wrote {summary['frames']} frames, index.jsonl and summary.json to {args.out}")
     return 0

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from asktoact.base import AskToActError
 from asktoact.cli.args import check_output, positive_int
+from asktoact.cli.live import say
 from asktoact.cli.options import SCOUT_ROOT_HELP, scout_root_of
 
 
@@ -17,14 +18,16 @@ def register(sub: argparse._SubParsersAction) -> None:
         "eval-exec",
         help="execute final and gold labels from each row's command-time pose; score end poses",
     )
-    p.add_argument("--episodes", required=True, type=Path, help="episodes.jsonl of `eval`")
+    p.add_argument("--episodes", required=True, type=Path, metavar="FILE",
+                   help="episode records: episodes.jsonl (or its folder) of `eval` or `run`")  # fmt: skip
     p.add_argument("--scout-root", default=None, help=SCOUT_ROOT_HELP)
     p.add_argument("--frames", type=Path, help="frames folder of `data frames` (command-time "
                    "poses); without it each row's trial is re-enacted (poses only)")  # fmt: skip
-    p.add_argument("--out", required=True, type=Path, help="output folder")
+    p.add_argument("--out", required=True, type=Path, metavar="DIR",
+                   help="folder for results.jsonl and summary.json")  # fmt: skip
     p.add_argument("--workers", type=positive_int, default=2, help="parallel processes (default 2)")
     p.add_argument("--limit", type=positive_int, default=None, help="only the first N episodes")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or notes on stderr")
     p.set_defaults(func=run_eval_exec)
 
 
@@ -38,8 +41,8 @@ def run_eval_exec(args: argparse.Namespace) -> int:
     summary = evaluate_episodes(
         args.episodes, scout_root_of(args), args.out, ExecEvalConfig(),
         frames_dir=args.frames, workers=args.workers, limit=args.limit,
-        progress=not args.no_progress,
+        progress=not args.quiet,
     )  # fmt: skip
     print(format_exec_summary(summary))
-    print(f"wrote results.jsonl and summary.json to {args.out}")
+    say(f"wrote results.jsonl and summary.json to {args.out}")
     return 0

@@ -1,4 +1,5 @@
-"""``ask-to-act labels parse "<label>"``: a label's actions, canonical form and attributes."""
+"""``ask-to-act labels parse "<label>" ...``: each label's actions, canonical form and attributes
+(one JSON line per label)."""
 
 from __future__ import annotations
 
@@ -13,12 +14,15 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser("labels", help="the SCOUT action-label grammar")
     sub = parser.add_subparsers(dest="labels_command", metavar="SUBCOMMAND")
     parser.set_defaults(func=lambda args: (parser.print_help(), 2)[1])
-    parse = sub.add_parser("parse", help="print one label's parse as a JSON object")
-    parse.add_argument("label", nargs="+", help="raw robot-navigator text, e.g. 'turn right 90,'")
+    parse = sub.add_parser("parse", help="print each label's parse as one JSON line")
+    parse.add_argument("label", nargs="+",
+                       help="one or more labels, each one argument (quote it), e.g. "
+                       "'turn right 90,' 'photo'")  # fmt: skip
     parse.set_defaults(func=run_parse)
 
 
 def run_parse(args: argparse.Namespace) -> int:
-    """Print ``{"raw", "canonical", "actions", "attributes"}`` for the label."""
-    print(json.dumps(parse_label(" ".join(args.label)).to_dict(), ensure_ascii=False))
+    """Print ``{"raw", "canonical", "actions", "attributes"}`` for each label, one per line."""
+    for label in args.label:
+        print(json.dumps(parse_label(label).to_dict(), ensure_ascii=False))
     return 0

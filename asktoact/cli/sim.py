@@ -14,7 +14,10 @@ from pathlib import Path
 
 from asktoact.base import AskToActError
 from asktoact.cli.args import check_output, positive_int, seed_int
-from asktoact.cli.options import SCOUT_ROOT_HELP, scout_root_of
+from asktoact.cli.live import say
+from asktoact.cli.options import SCOUT_ROOT_HELP, add_config_options, scout_root_of
+from asktoact.sim import constants as C
+from asktoact.sim.config import RESET_SEED, SimConfig
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -39,8 +42,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     render = cmds.add_parser("render", help="render one camera to a PNG")
     _add_world_arguments(render)
-    render.add_argument("--camera", default="front", help="front | follow | overview")
-    render.add_argument("--out", type=Path, required=True, help="PNG file to write")
+    render.add_argument("--camera", default=C.FRONT_CAMERA, choices=C.CAMERAS, help="the camera")
+    render.add_argument("--png", type=Path, required=True, metavar="FILE.png",
+                        help="PNG file to write")  # fmt: skip
+    render.add_argument("--out", type=_moved_out, help=argparse.SUPPRESS)
     render.set_defaults(func=_render)
 
     _register_reenact(cmds)
@@ -48,27 +53,35 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _register_reenact(cmds: argparse._SubParsersAction) -> None:
     """Add ``sim reenact``."""
+    from asktoact.episodes.reenact import ReenactConfig
+
     p = cmds.add_parser(
         "reenact",
         help="execute one SCOUT trial's gold labels in order; command-time pose and frame per row",
     )
     p.add_argument("--scout-root", default=None, help=SCOUT_ROOT_HELP)
     p.add_argument("--trial", required=True, help="trial name, e.g. p2.05_main1")
-    p.add_argument("--out", type=Path, help="write PNGs, index.jsonl and summary.json here")
-    p.add_argument(
-        "--size", type=positive_int, default=224, help="square frame size in px (default 224)"
-    )
+    p.add_argument("--out", type=Path, metavar="DIR",
+                   help="folder for the PNGs, index.jsonl and summary.json")  # fmt: skip
+    add_config_options(p, ReenactConfig, {"size": "square frame size in px"},
+                       types={"size": positive_int})  # fmt: skip
     p.add_argument("--json", action="store_true", help="print the records as JSON lines")
     p.set_defaults(func=run_reenact)
+
+
+def _moved_out(text: str) -> Path:
+    raise argparse.ArgumentTypeError(
+        "`sim render` writes one file: pass --png FILE.png (--out names a folder in every command)"
+    )
 
 
 def _add_world_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--world", default="main", help="registered world name or a spec .toml path")
     p.add_argument("--start", help="start place or room (default: the world's default start)")
     p.add_argument("--pose", help="start pose 'x,y,yaw_deg' in metres and degrees")
-    p.add_argument("--seed", type=seed_int, default=0)
-    p.add_argument("--width", type=positive_int, default=320)
-    p.add_argument("--height", type=positive_int, default=240)
+    p.add_argument("--seed", type=seed_int, default=RESET_SEED, help="reset seed")
+    add_config_options(p, SimConfig, {"width": "frame width in px", "height": "frame height in px"},
+                       types={"width": positive_int, "height": positive_int})  # fmt: skip
 
 
 def _reset_options(args: argparse.Namespace) -> dict:
@@ -128,7 +141,7 @@ def _run(args: argparse.Namespace) -> int:
         for r in results:
             _print_result(r)
         for path in written:
-            print(f"wrote {path}")
+            say(f"wrote {path}")
     return 0 if all(r.status == "ok" for r in results) else 1
 
 
@@ -169,14 +182,14 @@ def _worlds(args: argparse.Namespace) -> int:
 
 
 def _render(args: argparse.Namespace) -> int:
-    check_output(args.out, suffix=".png")
+    check_output(args.png, option="--png", suffix=".png")
     env = _make(args)
     try:
         frame = env.render(args.camera)
     finally:
         env.close()
-    write_png(args.out, frame)
-    print(f"wrote {args.out} ({frame.shape[1]}x{frame.shape[0]}, camera {args.camera})")
+    write_png(args.png, frame)
+    say(f"wrote {args.png} ({frame.shape[1]}x{frame.shape[0]}, camera {args.camera})")
     return 0
 
 
@@ -207,5 +220,5 @@ def run_reenact(args: argparse.Namespace) -> int:
     if not args.json:
         print(format_summary(summary))
         if args.out is not None:
-            print(f"wrote {sum(1 for r in records if r['frame'])} frames and index to {args.out}")
+            say(f"wrote {sum(1 for r in records if r['frame'])} frames and index to {args.out}")
     return 0

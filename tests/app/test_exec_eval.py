@@ -86,7 +86,7 @@ def test_cli_and_bad_input(inputs, tmp_path, capsys):
         str(tmp_path / "o"),
         "--workers",
         "1",
-        "--no-progress",
+        "--quiet",
     ]
     assert main(args) == 0
     assert "ask_to_act" in capsys.readouterr().out

@@ -84,7 +84,7 @@ def test_cli_reenact_and_frames(corpus, tmp_path, capsys):
     assert [x["status"] for x in lines] == ["ok", "ok", "ok"]
     out = tmp_path / "f"
     args = ["data", "frames", "--scout-root", str(corpus), "--out", str(out), "--size", "32"]
-    assert main([*args, "--workers", "1", "--no-progress"]) == 0
+    assert main([*args, "--workers", "1", "--quiet"]) == 0
     assert (out / "index.jsonl").is_file() and (out / "summary.json").is_file()
     assert main(["sim", "reenact", "--scout-root", str(corpus), "--trial", "nope"]) == 2
     assert "no trial 'nope'" in capsys.readouterr().err
