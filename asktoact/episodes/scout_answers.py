@@ -176,6 +176,8 @@ def evaluate_scout_answers(cfg, out_dir: str | Path, *, log=print) -> dict:
     agent = AskToAct(policy=ThresholdPolicy(tau=1.0), typer=typer, mechanism=cfg.mechanism, k=cfg.k)
     log(f"{len(rows)} wizard rows ({cfg.mechanism}, {cfg.protocol} protocol)")
     oracle = make_answerer(cfg, classes)
+    # One batch for every first command and final instruction (the memo serves run_one).
+    model.predict_proba([r["first_command"] for r in rows] + [r["instruction"] for r in rows])
     done = [run_one(agent, model, classes, r, oracle) for r in rows]
     held = [r for r in done if r["split"] != "train"]
     result = {
