@@ -47,7 +47,8 @@ FUSION_FLAGS = {"image_encoder": "image_encoder", "frames": "frames", "freeze_te
                     "text_model", "epochs", "seed", "lr", "head_lr", "batch_size",
                     "eval_batch_size", "grad_accum", "weight_decay", "warmup_ratio",
                     "max_length", "threads")}}  # fmt: skip
-KIND_FLAGS = {"tfidf_image": {**TFIDF_FLAGS, **IMAGE_FLAGS}, "fusion": FUSION_FLAGS}
+KIND_FLAGS = {"tfidf_image": {**TFIDF_FLAGS, **IMAGE_FLAGS, "threads": "threads"},
+              "fusion": FUSION_FLAGS}  # fmt: skip
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -72,6 +72,23 @@ def frame_context(frame: dict) -> dict:
     return {k: str(ctx.get(k) or "") for k in CONTEXT_FIELDS}
 
 
+def _collapse(X: sp.csr_matrix, y: np.ndarray):
+    """Identical (feature row, label) pairs merged into one weighted row: the same objective,
+    fewer rows (a text-only model's repeated commands; rows with images rarely repeat)."""
+    keys: dict[tuple, int] = {}
+    first, counts = [], []
+    for i in range(X.shape[0]):
+        lo, hi = X.indptr[i], X.indptr[i + 1]
+        key = (int(y[i]), X.indices[lo:hi].tobytes(), X.data[lo:hi].tobytes())
+        j = keys.setdefault(key, len(first))
+        if j == len(first):
+            first.append(i)
+            counts.append(0)
+        counts[j] += 1
+    idx = np.asarray(first)
+    return X[idx], np.asarray(y)[idx], np.asarray(counts, dtype=np.float64)
+
+
 class TfidfImageClassifier(TextClassifier):
     """TF-IDF + frozen image embedding (+ context) into a logistic regression."""
 
@@ -143,6 +160,16 @@ class TfidfImageClassifier(TextClassifier):
             self._ctx_vecs = [_vectorizer(CONTEXT_PARAMS).fit([c[k] for c in ctx] + ["none"])
                               for k in CONTEXT_FIELDS]  # fmt: skip
         X = self._features(texts, frames, fit=True)
+        if getattr(cfg, "solver", "sklearn") == "fast":  # the TF-IDF model's fast solver
+            from asktoact.grounding.models.softmax_lbfgs import fit_softmax
+
+            X, y, counts = _collapse(X, y)
+            self._coef, self._intercept, _ = fit_softmax(
+                X, y, len(self.classes_), C=cfg.C, max_iter=cfg.max_iter, weights=counts,
+                tol=cfg.tol, threads=cfg.threads,
+            )  # fmt: skip
+            self._coef_t = None
+            return self
         lr = LogisticRegression(C=cfg.C, max_iter=cfg.max_iter, random_state=cfg.seed)
         lr.fit(X, y)
         coef = np.zeros((len(self.classes_), X.shape[1]))
