@@ -277,6 +277,10 @@ def _model_info(model_dir: str) -> dict:
     aug_protocol = (
         settings.get("clar_aug_protocol", "open-target") if settings.get("clar_aug") else None
     )
+    if manifest.get("inputs"):  # multimodal kinds (issue 13): what the model reads
+        enc = (manifest.get("image_encoder") or {}).get("spec", "none")
+        name += f" [{manifest['inputs']}" + (f", encoder {enc}]" if enc != "none" else "]")
+        name += " frozen text" if config.get("freeze_text") else ""
     if settings.get("clar_aug"):
         name += f"+clar-aug {settings['clar_aug']} ({aug_protocol})"
     return {"model_name": name, "model_kind": kind, "clar_aug": settings.get("clar_aug"),

@@ -271,7 +271,8 @@ class FusionClassifier(TextClassifier):
         head["img_std"] = torch.as_tensor(self.img_std, dtype=torch.float64)
         save_file(head, str(folder / HEAD))
         return write_manifest(folder, self.kind, self.classes_, config=asdict(self.config),
-                              modality=self.modality(), text_model_source=self.source_,
+                              modality="text" if self.encoder.kind == "none" else "multimodal",
+                              inputs=self.modality(), text_model_source=self.source_,
                               image_encoder=describe_encoder(self.encoder))  # fmt: skip
 
     @classmethod

@@ -215,7 +215,8 @@ class TfidfImageClassifier(TextClassifier):
         (folder / VOCAB).write_text(json.dumps(vocabs, ensure_ascii=False), encoding="utf-8")
         save_file({k: np.ascontiguousarray(v) for k, v in arrays.items()}, str(folder / WEIGHTS))
         return write_manifest(folder, self.kind, self.classes_, config=asdict(self.config),
-                              modality=self.modality(), image_encoder=describe_encoder(self.encoder))  # fmt: skip
+                              modality="text" if self.encoder.kind == "none" else "multimodal",
+                              inputs=self.modality(), image_encoder=describe_encoder(self.encoder))  # fmt: skip
 
     def modality(self) -> str:
         """``text``, ``text+image``, ``text+pose``, with ``+context`` when it reads context."""
