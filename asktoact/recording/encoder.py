@@ -1,11 +1,11 @@
-"""Camera frames to a recording off the episode's critical path: JPEG with OpenCV, on a thread.
+"""Logging off the episode's critical path: a worker thread, and JPEG encoding with OpenCV.
 
 rerun's own ``Image.compress`` encodes in Python through Pillow (about 27 ms for a 320x240 frame
-on the project's 2-core machine); OpenCV's libjpeg-turbo takes a few ms and releases the GIL.
-The episode thread hands a frame over with the times it belongs to and goes on; the worker
-encodes it and logs it with those times (rerun's clock is thread-local, so it sets its own).
-:meth:`FrameEncoder.drain` waits for every queued frame; the recorder calls it before closing.
-An encoding error is kept and raised by the next :meth:`~FrameEncoder.drain`, never lost.
+on the project's loaded 2-core machine); OpenCV's libjpeg-turbo takes a few ms and releases the
+GIL. Each logging call of an episode (building rerun archetypes is Python work, 0.1-0.5 ms a
+call) goes to :class:`LogWorker` and runs there in order; :meth:`LogWorker.drain` waits for all
+of them and the recorder calls it before closing. An error on the worker is kept and raised by
+the next :meth:`~LogWorker.drain`, never lost.
 """
 
 from __future__ import annotations
@@ -37,30 +37,27 @@ def image_archetype(frame: np.ndarray, quality: int):
     return rr.EncodedImage(contents=encode_jpeg(frame, quality), media_type="image/jpeg")
 
 
-class FrameEncoder:
-    """A worker thread that encodes frames and logs them to ``stream`` at given times."""
+class LogWorker:
+    """One thread that runs the recording's logging calls in the order they were submitted.
 
-    def __init__(self, stream: rr.RecordingStream, quality: int, threaded: bool = True):
-        self.stream, self.quality = stream, int(quality)
+    The episode thread hands each call over and goes on; the worker runs it (rerun's clock is
+    thread-local, and only the worker sets it, so times stay consistent). With ``threaded``
+    False every call runs at once on the caller's thread."""
+
+    def __init__(self, threaded: bool = True):
         self.error: BaseException | None = None
         self.jobs: queue.Queue | None = queue.Queue() if threaded else None
         self.thread: threading.Thread | None = None
         if threaded:
-            self.thread = threading.Thread(target=self._work, name="rrd-frames", daemon=True)
+            self.thread = threading.Thread(target=self._work, name="rrd-log", daemon=True)
             self.thread.start()
 
-    def submit(self, path: str, frame: np.ndarray, times: dict) -> None:
-        """Log ``frame`` at ``path`` with ``times`` ({timeline: (kind, value)}) once encoded."""
-        job = (path, np.array(frame, dtype=np.uint8, copy=True), dict(times))
-        if self.jobs is None:
-            self._log(*job)
+    def call(self, fn, *args, **kwargs) -> None:
+        """Run ``fn(*args, **kwargs)`` on the worker (now, when there is none)."""
+        if self.thread is None:
+            fn(*args, **kwargs)
         else:
-            self.jobs.put(job)
-
-    def _log(self, path: str, frame: np.ndarray, times: dict) -> None:
-        for timeline, (kind, value) in times.items():
-            self.stream.set_time(timeline, **{kind: value})
-        self.stream.log(path, image_archetype(frame, self.quality))
+            self.jobs.put((fn, args, kwargs))
 
     def _work(self) -> None:
         while True:
@@ -68,23 +65,24 @@ class FrameEncoder:
             try:
                 if job is _STOP:
                     return
-                if self.error is None:
-                    self._log(*job)
+                if self.error is None:  # after a failure the rest is skipped, then reported
+                    fn, args, kwargs = job
+                    fn(*args, **kwargs)
             except BaseException as exc:  # kept for drain(); the worker must not die silently
                 self.error = exc
             finally:
                 self.jobs.task_done()
 
     def drain(self) -> None:
-        """Wait until every submitted frame is logged; raise a worker error if one happened."""
-        if self.jobs is not None:
+        """Wait until every submitted call ran; raise the worker's error if one happened."""
+        if self.jobs is not None and self.thread is not None:
             self.jobs.join()
         if self.error is not None:
             error, self.error = self.error, None
-            raise RuntimeError(f"a camera frame could not be logged: {error}") from error
+            raise RuntimeError(f"the recording could not log everything: {error}") from error
 
     def stop(self) -> None:
-        """Drain, then end the worker thread. Idempotent."""
+        """Drain, then end the worker thread (later calls run at once). Idempotent."""
         try:
             self.drain()
         finally:

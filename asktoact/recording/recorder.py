@@ -26,6 +26,7 @@ The default blueprint travels with the file: in rerun-sdk 0.41 a blueprint given
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import sys
@@ -45,7 +46,7 @@ import rerun_bindings  # noqa: E402
 from asktoact.recording import rows, scene  # noqa: E402
 from asktoact.recording.atomic import PartFile  # noqa: E402
 from asktoact.recording.config import RecordingConfig  # noqa: E402,F401  (re-exported)
-from asktoact.recording.encoder import FrameEncoder  # noqa: E402
+from asktoact.recording.encoder import LogWorker, image_archetype  # noqa: E402
 from asktoact.recording.layout import INDEX_ARCHETYPE, blueprint  # noqa: E402,F401
 from asktoact.recording.paths import *  # noqa: E402,F403  (the entity paths, re-exported)
 from asktoact.recording.paths import (  # noqa: E402
@@ -83,6 +84,23 @@ STATUS_LEVEL = {"ok": "INFO", "blocked": "WARN", "timeout": "WARN", "unresolved"
 FRUSTUM_COLOR = {CAMERA_COMMAND: (60, 170, 255, 255), CAMERA_AFTER: (255, 200, 0, 255)}
 
 
+def _on_worker(method):
+    """Run a recorder method on its log worker, in call order (the caller goes on at once)."""
+
+    @functools.wraps(method)
+    def call(self, *args, **kwargs) -> None:
+        self.worker.call(method, self, *args, **kwargs)
+
+    return call
+
+
+def _duration(result: dict) -> float:
+    """Sim seconds of an execution record: its own, else its trajectory's span."""
+    traj = result.get("trajectory") or []
+    span = float(traj[-1].get("t", 0.0)) - float(traj[0].get("t", 0.0)) if traj else 0.0
+    return float(result.get("sim_seconds") or span)
+
+
 class Recorder:
     """Logs a run's episodes to one Rerun recording; call :meth:`close` (or use ``with``)."""
 
@@ -104,7 +122,7 @@ class Recorder:
         # the file is written under a temporary name and renamed when complete (atomic.py)
         self.part = PartFile(config.path) if config.path is not None else None
         self._open_sinks()
-        self.frames = FrameEncoder(self.stream, config.jpeg_quality, config.threaded_frames)
+        self.worker = LogWorker(config.threaded_frames)  # episode logging runs on it, in order
         self._log_styles()
 
     # ------------------------------------------------------------ sinks
@@ -148,7 +166,7 @@ class Recorder:
             return
         self.closed = True
         try:
-            self.frames.stop()  # every queued camera frame is in the stream before the footer
+            self.worker.stop()  # every queued call is in the stream before the footer
         except RuntimeError as exc:
             print(f"warning: {exc}", file=sys.stderr)
         if self.file_only and not self.saved and self.config.keep_empty:
@@ -248,10 +266,7 @@ class Recorder:
         self.stream.set_time(TIMELINE_EPISODE, sequence=self.episode)
         self.stream.set_time(TIMELINE_SIM, duration=self.sim_offset + float(sim_seconds))
 
-    def _times(self, sim_seconds: float) -> dict:
-        return {TIMELINE_EPISODE: ("sequence", self.episode),
-                TIMELINE_SIM: ("duration", self.sim_offset + float(sim_seconds))}  # fmt: skip
-
+    @_on_worker
     def begin_episode(self, index: int, command: str, frame: np.ndarray | None, pose=None,
                       episode_id: str | None = None) -> None:  # fmt: skip
         """Start episode ``index`` at the current sim time: the command and its frame. A start
@@ -272,6 +287,7 @@ class Recorder:
         if frame is not None:
             self._log_frame(CAMERA_COMMAND, frame, pose, "front", 0.0)
 
+    @_on_worker
     def log_candidates(
         self,
         labels: Sequence[str],
@@ -292,6 +308,7 @@ class Recorder:
         s.log(SIGNAL_ENTROPY, rr.Scalars(float(entropy)))
         s.log(SIGNAL_TAU, rr.Scalars(float(tau)))
 
+    @_on_worker
     def log_decision(
         self, asked: bool, question: str | None = None, slot: str | None = None
     ) -> None:
@@ -301,11 +318,13 @@ class Recorder:
             where = f" [{slot}]" if slot else ""
             self.stream.log(DIALOGUE, rr.TextLog(f"robot asks{where}: {question}", level="INFO"))
 
+    @_on_worker
     def log_answer(self, text: str | None, value: str | None) -> None:
         """The answer as given and the slot value the grammar read from it."""
         shown = "(no answer)" if not text else text
         self.stream.log(DIALOGUE, rr.TextLog(f"answer: {shown} -> {value}", level="INFO"))
 
+    @_on_worker
     def log_action(self, label: str) -> None:
         """The final label the controller executes."""
         self.stream.log(DIALOGUE, rr.TextLog(f"action: {label}", level="INFO"))
@@ -318,12 +337,17 @@ class Recorder:
         the chase camera's frame is logged instead, and the dialogue says so. Returns the
         episode's sim seconds; the next episode starts after them.
         """
+        duration = _duration(result)
+        camera = "front"
+        if frame is not None and render is not None and scene.frame_is_blank(frame):
+            frame, camera = self._chase_frame(frame, render)  # renders here: the env's thread
+        self.worker.call(self._log_execution, result, frame, camera, duration)
+        return duration
+
+    def _log_execution(self, result: dict, frame, camera: str, duration: float) -> None:
         traj = list(result.get("trajectory") or [])
         t0 = float(traj[0].get("t", 0.0)) if traj else 0.0  # env time at the start of the motion
         self._log_poses(rows.downsample(traj, int(self.config.max_pose_samples)), t0)
-        duration = float(
-            result.get("sim_seconds") or (traj[-1].get("t", 0.0) - t0 if traj else 0.0)
-        )
         self._at(duration)
         if traj:
             strip = [(float(p["x"]), float(p["y"]), 0.02) for p in traj]
@@ -334,27 +358,24 @@ class Recorder:
         if end:
             self._log_pose(end)
         if frame is not None:
-            camera = "front"
-            if render is not None and scene.frame_is_blank(frame):
-                frame, camera = self._chase_frame(frame, render)
+            if camera != "front":
+                self.stream.log(DIALOGUE, rr.TextLog(
+                    "after-action frame from the chase camera: the front camera faces a wall",
+                    level="DEBUG"))  # fmt: skip
             self._log_frame(CAMERA_AFTER, frame, end, camera, duration)
         status = str(result.get("status", "unknown"))
         level = STATUS_LEVEL.get(status, "WARN")
         self.stream.log(DIALOGUE, rr.TextLog(f"status: {status}", level=level))
-        return duration
 
     def _chase_frame(self, frame: np.ndarray, render) -> tuple[np.ndarray, str]:
         from asktoact.base import AskToActError
 
         try:
-            chase = render("follow")
+            return render("follow"), "follow"
         except AskToActError:
             return frame, "front"
-        self.stream.log(DIALOGUE, rr.TextLog(
-            "after-action frame from the chase camera: the front camera faces a wall",
-            level="DEBUG"))  # fmt: skip
-        return chase, "follow"
 
+    @_on_worker
     def end_episode(self, record: dict, duration: float) -> None:
         """The verdict (gold, correctness), the episode's row of the index, the running
         accuracy and ask rate, and the whole record as named values; then advance the clock."""
@@ -424,7 +445,7 @@ class Recorder:
     def _log_frame(self, path: str, frame: np.ndarray, pose: dict | None, camera: str,
                    sim_seconds: float) -> None:  # fmt: skip
         """A camera frame in 3D: the pinhole (once), where it was taken, and the image; the
-        image is encoded and logged on the frame thread."""
+        image is encoded (on the worker thread, like every episode call)."""
         height, width = np.shape(frame)[:2]
         mount = self.mounts.get(camera) or scene.default_mount(camera, width, height)
         if (path, camera, width, height) not in self._pinholes:
@@ -438,7 +459,7 @@ class Recorder:
             mount_path = CAMERA_COMMAND_MOUNT if path == CAMERA_COMMAND else CAMERA_AFTER_MOUNT
             self.stream.log(mount_path, rr.Transform3D(
                 translation=translation, quaternion=rr.Quaternion(xyzw=quat)))  # fmt: skip
-        self.frames.submit(path, frame, self._times(sim_seconds))
+        self.stream.log(path, image_archetype(frame, self.config.jpeg_quality))
 
 
 ROBOT_HALF_SIZE = (0.254, 0.215, 0.12)  # the Jackal's footprint (sim/constants.FOOTPRINT_HALF)

@@ -148,8 +148,8 @@ def mount_in_world(pose: dict, mount: CameraMount):
 
 def frame_is_blank(frame: np.ndarray, threshold: float = 6.0) -> bool:
     """True for a nearly uniform frame (the camera pressed against a wall)."""
-    grey = np.asarray(frame, dtype=np.float32)[..., :3].mean(axis=-1)
-    return float(grey.std()) < threshold
+    sample = np.asarray(frame)[::4, ::4, :3]  # a 1/16 sample is enough, and cheap
+    return float(sample.astype(np.float32).mean(axis=-1).std()) < threshold
 
 
 _DEFAULT_MOUNTS = {  # scenes/jackal.xml's cameras, for recordings made without a model
