@@ -28,9 +28,11 @@ from asktoact.grounding.models.base import (
     softmax,
     write_manifest,
 )
+from asktoact.grounding.models.softmax_lbfgs import collapse_rows, fit_softmax
 
 WEIGHTS = "weights.safetensors"
 VOCAB = "vocab.json"
+SOLVERS = ("fast", "sklearn")
 
 
 @dataclass
@@ -42,8 +44,14 @@ class TfidfConfig:
     sublinear_tf: bool = True  # 1 + log(tf): long rambling commands do not dominate
     min_df: int = 1  # keep n-grams seen at least this often in training
     C: float = 20.0  # inverse L2 strength of the logistic regression
-    max_iter: int = 3000  # lbfgs iterations
+    max_iter: int = 3000  # L-BFGS iterations at most (both solvers usually stop on tol first)
     seed: int = 42
+    # "fast": duplicate rows as weights, identical columns merged, float32 L-BFGS on all cores
+    # (grounding/models/softmax_lbfgs.py); "sklearn": LogisticRegression(lbfgs), float64, one
+    # core, every row; both minimise the same objective (docs/grounding.md, "Training time")
+    solver: str = "fast"
+    tol: float = 1e-4  # stop when no gradient component of the mean loss exceeds this (sklearn's)
+    threads: int = 0  # torch CPU threads for the fast solver (0 = torch's default: every core)
 
     def __post_init__(self):
         self.word_ngrams = tuple(int(x) for x in self.word_ngrams)
@@ -56,6 +64,8 @@ class TfidfConfig:
             raise ValueError("at least one of word_ngrams / char_ngrams must be on")
         if self.C <= 0 or self.max_iter < 1 or self.min_df < 1:
             raise ValueError("C must be > 0, max_iter >= 1 and min_df >= 1")
+        if self.solver not in SOLVERS or self.tol <= 0 or self.threads < 0:
+            raise ValueError(f"solver must be one of {SOLVERS}, tol > 0 and threads >= 0")
 
     def vectorizer_params(self) -> list[dict]:
         """The keyword arguments of each TfidfVectorizer, in feature-column order."""
@@ -106,7 +116,15 @@ class TfidfClassifier(TextClassifier):
         self._vectorizers = [
             _vectorizer(p, min_df=cfg.min_df).fit(texts) for p in cfg.vectorizer_params()
         ]
-        lr = LogisticRegression(C=cfg.C, max_iter=cfg.max_iter, random_state=cfg.seed)
+        if cfg.solver == "fast":
+            unique, y_unique, counts = collapse_rows(texts, y)
+            self._coef, self._intercept, _ = fit_softmax(
+                self._features(unique), y_unique, len(self.classes_), C=cfg.C,
+                max_iter=cfg.max_iter, weights=counts, tol=cfg.tol, threads=cfg.threads,
+            )  # fmt: skip
+            self._coef_t = None
+            return self
+        lr = LogisticRegression(C=cfg.C, max_iter=cfg.max_iter, tol=cfg.tol, random_state=cfg.seed)
         lr.fit(self._features(texts), y)
         coef = np.zeros((len(self.classes_), lr.coef_.shape[1]))
         intercept = np.full(len(self.classes_), -1e9)
