@@ -1,11 +1,13 @@
 """Rerun logging overhead and bytes per episode of the episode runner.
 
-The same scripted episodes run through :class:`~asktoact.episodes.runner.EpisodeRunner` with and without a
-:class:`~asktoact.recording.recorder.Recorder` (a file sink in a temporary folder), alternating, a few
-rounds each. Reported: median episode wall time both ways; process CPU time per episode both
-ways (steadier than wall time on a shared machine, and it counts rerun's background encoder
-threads); the wall time spent inside the logging calls (including the after-action frame that
-only the recording needs); and the recording's bytes per episode beyond the static world.
+The same scripted episodes run through :class:`~asktoact.episodes.runner.EpisodeRunner` with
+and without a :class:`~asktoact.recording.recorder.Recorder` (a file sink in a temporary
+folder), alternating, a few rounds each, with both camera frames logged. Reported: median
+episode wall time both ways; each round's wall time per episode including closing the file
+(the logging worker finishes there), against the 15% target; process CPU time per episode
+both ways (it counts rerun's and the logging worker's threads); the wall time spent inside the
+logging calls on the episode thread; and the recording's bytes per episode beyond the static
+world.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--rounds", type=positive_int, default=3, help="rounds with and without logging each"
     )
-    p.add_argument("--size", default="160x120", help="camera frame size WxH")
+    p.add_argument("--size", default="320x240", help="camera frame size WxH")
     p.add_argument("--jpeg-quality", type=jpeg_quality, default=85, help="0 logs raw RGB frames")
     p.add_argument("--world", default="main")
 
@@ -44,17 +46,23 @@ def _episodes(n: int):
     return out
 
 
-def _round(model, agent, env, specs, recorder) -> tuple[list[dict], float]:
-    """Per-episode stage seconds, and the process CPU seconds of the round (rerun's background
-    encoder threads included) per episode."""
+def _round(model, agent, env, specs, recorder) -> tuple[list[dict], float, float]:
+    """Per-episode stage seconds, the process CPU seconds of the round (rerun's background
+    threads included) per episode, and the round's wall seconds per episode including the
+    recorder's close (which waits for the logging worker to finish)."""
     from asktoact.episodes.runner import EpisodeRunner, ScriptedAnswers
 
-    cpu0 = time.process_time()
+    cpu0, wall0 = time.process_time(), time.perf_counter()
     runner = EpisodeRunner(model, agent, env, ScriptedAnswers(), recorder)
     results = runner.run_all(specs)
     if recorder is not None:
         recorder.close()
-    return [r.seconds for r in results], (time.process_time() - cpu0) / len(specs)
+    n = len(specs)
+    return (
+        [r.seconds for r in results],
+        (time.process_time() - cpu0) / n,
+        (time.perf_counter() - wall0) / n,
+    )
 
 
 def _static_bytes(folder: Path, env, jpeg: int) -> int:
@@ -82,26 +90,26 @@ def run(args) -> int:
     agent = make_agent(None, None, None)
     env = make_env(args.world, config=SimConfig(width=w, height=h))
     specs = _episodes(args.episodes)
-    plain, logged, sizes, cpu_off, cpu_on = [], [], [], [], []
+    plain, logged, sizes, cpu_off, cpu_on, round_off, round_on = [], [], [], [], [], [], []
     with tempfile.TemporaryDirectory(prefix="asktoact-bench-") as tmp:
         folder = Path(tmp)
         warm = Recorder(RecordingConfig(path=str(folder / "warm.rrd")))
         _round(model, agent, env, specs[:2], warm)  # warm-up: first render, predict, log calls
         for k in range(args.rounds):
-            seconds, cpu = _round(model, agent, env, specs, None)
-            plain, cpu_off = plain + seconds, cpu_off + [cpu]
+            seconds, cpu, wall = _round(model, agent, env, specs, None)
+            plain, cpu_off, round_off = plain + seconds, cpu_off + [cpu], round_off + [wall]
             path = folder / f"round{k}.rrd"
             rec = Recorder(RecordingConfig(path=str(path), jpeg_quality=args.jpeg_quality))
-            seconds, cpu = _round(model, agent, env, specs, rec)
-            logged, cpu_on = logged + seconds, cpu_on + [cpu]
+            seconds, cpu, wall = _round(model, agent, env, specs, rec)
+            logged, cpu_on, round_on = logged + seconds, cpu_on + [cpu], round_on + [wall]
             sizes.append(path.stat().st_size)
         static = _static_bytes(folder, env, args.jpeg_quality)
     env.close()
-    _report(args, plain, logged, sizes, static, (w, h), (cpu_off, cpu_on))
+    _report(args, plain, logged, sizes, static, (w, h), (cpu_off, cpu_on), (round_off, round_on))
     return 0
 
 
-def _report(args, plain, logged, sizes, static, size, cpu) -> None:
+def _report(args, plain, logged, sizes, static, size, cpu, rounds) -> None:
     med = statistics.median
     w, h = size
     c_off, c_on = med(cpu[0]) * 1e3, med(cpu[1]) * 1e3
@@ -114,9 +122,14 @@ def _report(args, plain, logged, sizes, static, size, cpu) -> None:
           f"world {args.world}, frames {w}x{h} ({jpeg})")  # fmt: skip
     print(f"episode wall time (median): without Rerun {t_off:.1f} ms, with Rerun {t_on:.1f} ms, "
           f"difference {t_on - t_off:+.1f} ms ({(t_on - t_off) / t_off * 100:+.1f}%)")  # fmt: skip
+    r_off, r_on = med(rounds[0]) * 1e3, med(rounds[1]) * 1e3
+    verdict = "within" if (r_on - r_off) <= 0.15 * r_off else "over"
+    print(f"round wall time per episode incl. closing the file (median of rounds): without "
+          f"{r_off:.1f} ms, with {r_on:.1f} ms, overhead {r_on - r_off:+.1f} ms "
+          f"({(r_on - r_off) / r_off * 100:+.1f}%; {verdict} the 15% target)")  # fmt: skip
     print(f"process CPU time per episode (median of rounds): without {c_off:.1f} ms, with "
           f"{c_on:.1f} ms, overhead {c_on - c_off:+.1f} ms ({(c_on - c_off) / c_off * 100:+.1f}%)")  # fmt: skip
-    print(f"time inside logging calls (median): {t_log:.1f} ms per episode "
+    print(f"time inside logging calls on the episode thread (median): {t_log:.1f} ms per episode "
           f"({t_log / t_on * 100:.1f}% of a logged episode; includes the after-action frame)")  # fmt: skip
     print(f"bytes per episode: {per_ep / 1024:.1f} KiB ({per_ep:.0f} B); recording of "
           f"{args.episodes} episodes {med(sizes) / 1024:.1f} KiB, static world {static / 1024:.1f} KiB")  # fmt: skip
