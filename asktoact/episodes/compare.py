@@ -9,7 +9,8 @@ this builds, on validation and test, the sweep of each policy:
 - ``conformal <score>/<binning>``: ask when the split conformal set holds more than one label,
   swept over alpha (policy/conformal.py); its own question and pruning within the set;
 - ``expected gain``: ask when the largest slot gain exceeds lambda (policy/gain.py); its own
-  question and pruning over the whole vocabulary;
+  question and pruning over the whole vocabulary; ``margin (raw), gain question`` asks where
+  the raw margin says and what the gain rule says (which of the two choices helps);
 - ``oracle`` and ``random`` (policy/sweeps.py): the ceiling and the floor.
 
 The margin, learned, oracle and random askers ask the eval's question (typed from the leading
@@ -56,6 +57,7 @@ from asktoact.policy.sweeps import (
 )
 
 BASELINE = "margin (raw)"
+MARGIN_GAIN_QUESTION = "margin (raw), gain question"
 CONFORMAL_VARIANTS = (("lac", "marginal"), ("aps", "marginal"), ("lac", "bucket"), ("lac", "class"))
 FOLDS = 5
 
@@ -117,12 +119,15 @@ def load_run(run_dir: str | Path) -> RunInputs:
     return RunInputs(path, dist, metrics, typer, int(policy.get("k", 5)), gold, temperature)
 
 
-def _threshold_policy(name, conf_val, conf_test, run: RunInputs, lam: float, **kw) -> PolicyResult:
-    """A policy asking where its confidence is below a threshold (validation quantiles)."""
+def _threshold_policy(name, conf_val, conf_test, run: RunInputs, lam: float, outcomes=None,
+                      **kw) -> PolicyResult:  # fmt: skip
+    """A policy asking where its confidence is below a threshold (validation quantiles);
+    ``outcomes``: (validation, test) correct-if-asked, default the eval's question and mechanism."""
     val, test = run.split("validation"), run.split("test")
+    asked_val, asked_test = outcomes or (val.correct_if_asked, test.correct_if_asked)
     taus = quantile_taus(conf_val)
-    sv = threshold_sweep(name, conf_val, val.correct_now, val.correct_if_asked, taus)
-    st = threshold_sweep(name, conf_test, test.correct_now, test.correct_if_asked, taus)
+    sv = threshold_sweep(name, conf_val, val.correct_now, asked_val, taus)
+    st = threshold_sweep(name, conf_test, test.correct_now, asked_test, taus)
     best = sv.select(lam)
     return PolicyResult(name, st, best, validation=sv.points(lam)[best], **kw)
 
@@ -165,7 +170,17 @@ def gain_policy(run: RunInputs, lam: float, calibrated: bool, index: SlotIndex) 
     bayes = int(np.flatnonzero(taus == -DEFAULT_LAMBDA)[0])
     return PolicyResult("expected gain", st, best, "calibrated" if calibrated else "raw",
                         "gain", sv.points(lam)[best],
-                        {"decisions": dt, "bayes_index": bayes})  # fmt: skip
+                        {"decisions": dt, "validation_decisions": dv, "bayes_index": bayes})  # fmt: skip
+
+
+def margin_gain_question_policy(run: RunInputs, lam: float, gain: PolicyResult) -> PolicyResult:
+    """When to ask from the raw margin, what to ask from the gain rule (its question and
+    full-vocabulary pruning): separates the gain rule's two choices."""
+    outcomes = (gain.extra["validation_decisions"].correct_if_asked,
+                gain.extra["decisions"].correct_if_asked)  # fmt: skip
+    return _threshold_policy(MARGIN_GAIN_QUESTION, signals.margin(run.probs("validation", False)),
+                             signals.margin(run.probs("test", False)), run, lam, outcomes,
+                             probs="raw", question="gain")  # fmt: skip
 
 
 def _crossfit_pvalues(run: RunInputs, probs: np.ndarray, score: str, binning: str) -> np.ndarray:
@@ -238,6 +253,7 @@ def build_policies(run: RunInputs, *, lam: float = DEFAULT_LAMBDA, probs: str = 
         out[res.name] = res
     log("  expected gain")
     out["expected gain"] = gain_policy(run, lam, cal, index)
+    out[MARGIN_GAIN_QUESTION] = margin_gain_question_policy(run, lam, out["expected gain"])
     base = out[BASELINE]
     rate = float(base.test.qe()[base.selected])
     for res in reference_askers(run, rate, seed):

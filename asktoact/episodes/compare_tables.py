@@ -100,7 +100,9 @@ def write_markdown(path: Path, summary: dict) -> Path:
     for r in summary["runs"]:
         cal = r["calibration"]["test"]
         q = r["question_choice"]
-        lines += [f"## {r['label']}", "", f"Run `{r['run']}`; oracle: {r['oracle']}; lambda "
+        oracle = r["oracle"] if isinstance(r["oracle"], str) else ", ".join(
+            f"{k} {v}" for k, v in r["oracle"].items())  # fmt: skip
+        lines += [f"## {r['label']}", "", f"Run `{r['run']}`; answers: {oracle}; lambda "
                   f"{r['lambda']}; {r['n_test']} test rows in {r['groups']} file_name groups.", "",
                   *policy_table(r, base), "",
                   f"Calibration: T = {r['calibration']['temperature']:.3f}; test ECE "

@@ -96,6 +96,16 @@ def _help_comparison(wizard, margin, now, if_asked, groups) -> dict:
     return out
 
 
+def _distinct(rows: np.ndarray, texts) -> list[int]:
+    """The first EXAMPLES rows with distinct instructions (a repeated command shows once)."""
+    seen, out = set(), []
+    for i in rows:
+        if str(texts[i]) not in seen:
+            seen.add(str(texts[i]))
+            out.append(int(i))
+    return out[:EXAMPLES]
+
+
 def _examples(run, asked, wizard, margin_instr, margin_first) -> dict:
     """Rows where we ask and the wizard did not (lowest margin first), and the reverse."""
     test, classes = run.split("test"), run.dist.classes
@@ -110,8 +120,8 @@ def _examples(run, asked, wizard, margin_instr, margin_first) -> dict:
 
     ours = np.flatnonzero(asked & ~wizard)
     theirs = np.flatnonzero(wizard & ~asked)
-    ours = ours[np.argsort(margin_instr[ours], kind="stable")][:EXAMPLES]
-    theirs = theirs[np.argsort(-margin_first[theirs], kind="stable")][:EXAMPLES]
+    ours = _distinct(ours[np.argsort(margin_instr[ours], kind="stable")], test.instructions)
+    theirs = _distinct(theirs[np.argsort(-margin_first[theirs], kind="stable")], test.instructions)
     return {"we_ask_wizard_did_not": [row(i) for i in ours],
             "wizard_asked_we_did_not": [row(i) for i in theirs]}  # fmt: skip
 
