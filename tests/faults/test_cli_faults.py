@@ -1,0 +1,108 @@
+"""Every command that writes checks its output path before any work (one ``error:`` line, exit
+2, nothing created); every numeric option is range-checked at parse time."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from asktoact.cli.main import main
+
+# command line -> (the output option's value is the last argument, folder or file target)
+WRITERS = {
+    "data build": (["data", "build", "--embedded", "--out"], "dir"),
+    "data frames": (["data", "frames", "--scout-root", "nowhere", "--out"], "dir"),
+    "train": (["train", "--quiet", "--out"], "dir"),
+    "eval": (["eval", "--model", "m", "--out"], "dir"),
+    "eval-report": (["eval-report", "run1", "--out"], "dir"),
+    "compare-policies": (["compare-policies", "--runs", "run1", "--out"], "dir"),
+    "run --out": (["run", "--model", "m", "--out"], "dir"),
+    "run --record": (["run", "--model", "m", "--record"], "rrd"),
+    "demo --record": (["demo", "--record"], "rrd"),
+    "demo --screenshot": (["demo", "--screenshot"], "png"),
+    "sim run --save-frames": (
+        ["sim", "run", "--label", "turn left 90 degrees", "--save-frames"],
+        "dir",
+    ),  # fmt: skip
+    "sim render": (["sim", "render", "--png"], "png"),
+    "sim reenact": (["sim", "reenact", "--trial", "p1.01_main1", "--out"], "dir"),
+    "eval-exec": (["eval-exec", "--episodes", "e.jsonl", "--out"], "dir"),
+    "view --screenshot": (["view", "r.rrd", "--screenshot"], "png"),
+}
+
+
+def _bad_paths(tmp_path: Path, kind: str) -> dict[str, str]:
+    blocker = tmp_path / "a-file"
+    blocker.write_text("in the way")
+    folder = tmp_path / "a-folder.png" if kind == "png" else tmp_path / "a-folder.rrd"
+    folder.mkdir()
+    name = {"dir": "out", "rrd": "x.rrd", "png": "x.png"}[kind]
+    bad = {"under a file": str(blocker / name)}
+    bad["a file, not a folder" if kind == "dir" else "a folder, not a file"] = (
+        str(blocker) if kind == "dir" else str(folder)
+    )
+    return bad
+
+
+@pytest.mark.parametrize("command", list(WRITERS))
+def test_bad_output_paths_are_one_clear_error_before_any_work(command, tmp_path, capsys,
+                                                              monkeypatch):  # fmt: skip
+    monkeypatch.chdir(tmp_path)
+    argv, kind = WRITERS[command]
+    for why, path in _bad_paths(tmp_path, kind).items():
+        before = sorted(p.name for p in tmp_path.rglob("*"))
+        assert main([*argv, path]) == 2, (command, why)
+        err = capsys.readouterr().err
+        assert err.startswith("error: cannot write --"), (command, why, err)
+        assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+        assert sorted(p.name for p in tmp_path.rglob("*")) == before  # nothing was made
+
+
+def test_a_full_disk_is_found_before_training(tmp_path):
+    """RLIMIT_FSIZE makes every write past 1 KiB fail, as a full disk does."""
+    code = ("import resource, signal, sys; signal.signal(signal.SIGXFSZ, signal.SIG_IGN); "
+            "resource.setrlimit(resource.RLIMIT_FSIZE, (1024, 1024)); "
+            "from asktoact.cli.main import main; sys.exit(main(sys.argv[1:]))")  # fmt: skip
+    out = tmp_path / "model"
+    proc = subprocess.run([sys.executable, "-c", code, "train", "--quiet", "--out", str(out)],
+                          capture_output=True, text=True, timeout=120,
+                          env=dict(os.environ, RERUN_ANALYTICS="false"))  # fmt: skip
+    assert proc.returncode == 2, proc.stderr
+    assert "error: cannot write --out" in proc.stderr and "File too large" in proc.stderr
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["bench", "sim", "--repeats", "0"],
+        ["bench", "sim", "--frames", "-5"],
+        ["bench", "grounding", "--repeats", "0"],
+        ["bench", "logging", "--jpeg-quality", "101"],
+        ["train", "--out", "m", "--limit", "-1"],
+        ["train", "--out", "m", "--model", "transformer", "--max-length", "-3"],
+        ["train", "--out", "m", "--model", "transformer", "--epochs", "0"],
+        ["train", "--out", "m", "--model", "transformer", "--lr", "nan"],
+        ["train", "--out", "m", "--clar-aug", "1.5"],
+        ["train", "--out", "m", "--seed", "-1"],
+        ["train", "--out", "m", "--clar-aug", "1e400"],
+        ["predict", "--model", "m", "--k", "0", "turn"],
+        ["run", "--model", "m", "--limit", "0"],
+        ["demo", "--tau", "inf"],
+        ["demo", "--grpc-port", "70000"],
+        ["sim", "run", "--label", "turn left", "--width", "0"],
+        ["eval-exec", "--episodes", "e", "--out", "o", "--workers", "0"],
+        ["data", "frames", "--out", "o", "--size", "-224"],
+    ],
+    ids=lambda a: " ".join(a)[:60],
+)
+def test_numeric_options_are_range_checked(argv, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "error: argument" in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
