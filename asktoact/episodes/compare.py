@@ -11,7 +11,9 @@ this builds, on validation and test, the sweep of each policy:
 - ``expected gain``: ask when the largest slot gain exceeds lambda (policy/gain.py); its own
   question and pruning over the whole vocabulary; ``margin (raw), gain question`` asks where
   the raw margin says and what the gain rule says (which of the two choices helps);
-- ``oracle`` and ``random`` (policy/sweeps.py): the ceiling and the floor.
+- ``oracle`` and ``random`` (policy/sweeps.py): the ceiling and the floor; the oracle asks the
+  eval's question, ``oracle (either question)`` the better of the eval's and the gain rule's
+  (a ceiling for both kinds of question).
 
 The margin, learned, oracle and random askers ask the eval's question (typed from the leading
 pair under the run's protocol) and resolve with the run's mechanism (the stored counterfactual);
@@ -58,6 +60,7 @@ from asktoact.policy.sweeps import (
 
 BASELINE = "margin (raw)"
 MARGIN_GAIN_QUESTION = "margin (raw), gain question"
+ORACLE_EITHER = "oracle (either question)"
 CONFORMAL_VARIANTS = (("lac", "marginal"), ("aps", "marginal"), ("lac", "bucket"), ("lac", "class"))
 FOLDS = 5
 
@@ -225,13 +228,18 @@ def conformal_policy(run: RunInputs, lam: float, calibrated: bool, index: SlotIn
                          "empty": empty, "score": score, "binning": binning})  # fmt: skip
 
 
-def reference_askers(run: RunInputs, rate: float, seed: int) -> list[PolicyResult]:
-    """The oracle asker and random asking at ``rate`` (the baseline's selected test Q/E)."""
+def reference_askers(run: RunInputs, rate: float, seed: int, gain: PolicyResult) -> list:
+    """The oracle asker (the eval's question; and either the eval's or the gain rule's, the
+    better of the two per episode) and random asking at ``rate`` (the baseline's test Q/E)."""
     test = run.split("test")
     margin = signals.margin(test.probs)
     osw, oi = oracle_sweep(margin, test.correct_now, test.correct_if_asked)
+    either = test.correct_if_asked | gain.extra["decisions"].correct_if_asked
+    esw, ei = oracle_sweep(margin, test.correct_now, either)
+    esw.name = ORACLE_EITHER
     rsw, ri = random_sweep(test.correct_now, test.correct_if_asked, rate, seed=seed)
     return [PolicyResult("oracle", osw, oi, "raw", "eval"),
+            PolicyResult(ORACLE_EITHER, esw, ei, "raw", "eval or gain"),
             PolicyResult("random", rsw, ri, "raw", "eval")]  # fmt: skip
 
 
@@ -256,7 +264,7 @@ def build_policies(run: RunInputs, *, lam: float = DEFAULT_LAMBDA, probs: str = 
     out[MARGIN_GAIN_QUESTION] = margin_gain_question_policy(run, lam, out["expected gain"])
     base = out[BASELINE]
     rate = float(base.test.qe()[base.selected])
-    for res in reference_askers(run, rate, seed):
+    for res in reference_askers(run, rate, seed, out["expected gain"]):
         out[res.name] = res
     return out
 

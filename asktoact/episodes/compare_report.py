@@ -124,7 +124,7 @@ def write_plot(path: Path, runs: list[tuple[dict, dict]]) -> Path:
         for name, res in policies.items():
             qe, acc = res.test.qe(), res.test.accuracy()
             order = np.argsort(qe, kind="stable")
-            style = ":" if name in ("oracle", "random") else "-"
+            style = ":" if name.startswith(("oracle", "random")) else "-"
             (line,) = ax.plot(qe[order], acc[order], style, lw=1.2, label=name)
             ax.plot([qe[res.selected]], [acc[res.selected]], "*", ms=11, color=line.get_color(),
                     mec="black")  # fmt: skip
