@@ -299,7 +299,21 @@ _RUN_ON_ACTION = re.compile(
 """The same before a clause that plainly starts an action ("... doorway turn to face north")."""
 
 
-def _clauses(text: str) -> list[str]:
+_TARGET_RUN_ON = re.compile(r"\s+(?=(?:move|turn|go|stop|face|send|take|image|photo)\b)")
+"""Inside a goto target or face landmark the first pass kept whole, any action word starts a
+new clause ("the kitchen turn left"): the looser rule of :func:`split_target_clause`."""
+
+
+def split_target_clause(text: str) -> tuple[str, str | None]:
+    """(head, the rest) of a goto target or face landmark with a clause run into it, else
+    (text, None). The grammar's second pass over a target; :func:`split_clauses` is the first."""
+    head, *rest = _TARGET_RUN_ON.split(text, maxsplit=1)
+    return (head, rest[0]) if rest else (text, None)
+
+
+def split_clauses(text: str) -> list[str]:
+    """The clauses of a normalised label: commas, "then", "and <action>", a clause run on after
+    a complete one, a trailing photo request; connectives dropped."""
     out: list[str] = []
     for part in _SPLIT.split(_RUN_ON.sub(r"\1, ", text)):
         for p in _RUN_ON_ACTION.sub(r"\1, ", part or "").split(", "):
@@ -312,7 +326,7 @@ def parse_label(text: object) -> ParsedLabel:
     """Parse a raw label into actions, canonical label and attributes. Never raises."""
     raw = text if isinstance(text, str) else ("" if text is None else str(text))
     norm = normalize_text(raw)
-    clauses = _clauses(norm)
+    clauses = split_clauses(norm)
     actions = tuple(parse_clause(c) for c in clauses) or (Action("unparsed", text=""),)
     if len(raw) > MAX_LABEL_CHARS:  # the tail was never read: say so, never a silent "ok"
         cut = f"text after character {MAX_LABEL_CHARS} of {len(raw)}"

@@ -1,8 +1,10 @@
 """Resolving a ``goto`` target or a ``face`` landmark against the robot's pose and the world.
 
-:func:`resolve` turns SCOUT's place phrases into a :class:`Target` (goal points for the
-planner, an optional forced doorway, a point or heading to face at the end, or a straight drive
-found by ray casting) or an :class:`Unresolved` with the reason. Three families:
+:func:`resolve` turns a place phrase, read by the grammar into a
+:class:`~asktoact.grounding.targets.TargetPhrase` (sim/ reads no English), into a
+:class:`Target` (goal points for the planner, an optional forced doorway, a point or heading to
+face at the end, or a straight drive found by ray casting) or an :class:`Unresolved` with the
+reason. Three families:
 
 - named places: rooms, hallways, doorways, objects and start places by name or alias, with
   SCOUT's spellings ("conf room", "tv room", capitals, "<room> <object>", small typos);
@@ -16,11 +18,16 @@ from __future__ import annotations
 
 import difflib
 import math
-import re
 from dataclasses import dataclass, field
 
-from asktoact.grounding.labels import COMPASS, COMPASS_YAW_DEG, normalize_place
-from asktoact.grounding.numbers import NUMBER_WORD_PATTERN, parse_number
+from asktoact.grounding.labels import COMPASS_YAW_DEG
+from asktoact.grounding.targets import (
+    START_WORDS,
+    ObjectPhrase,
+    TargetPhrase,
+    parse_target,
+    place_variants,
+)
 from asktoact.sim.places import PlaceGraph, doorway_sides, is_hallway, object_approaches
 from asktoact.sim.raycast import clear_ahead
 from asktoact.sim.world import Doorway, Room, heading_to, yaw_wrap_deg
@@ -28,12 +35,6 @@ from asktoact.sim.world import Doorway, Room, heading_to, yaw_wrap_deg
 Point = tuple[float, float]
 FUZZY_CUTOFF = 0.86  # difflib ratio for typo-tolerant name matching
 SECTORS = {"ahead": 0.0, "left": 90.0, "right": -90.0, "behind": 180.0}
-START_WORDS = (
-    "start", "start position", "starting position", "starting point", "start point",
-    "starting room", "beginning",
-)  # fmt: skip
-
-
 @dataclass
 class Target:
     """Where a goto ends: goal points (planner picks the cheapest), or a straight drive."""
@@ -77,17 +78,6 @@ def current_room(graph: PlaceGraph, pose: dict) -> Room:
 # ------------------------------------------------------------------ named places
 
 
-def _variants(key: str) -> list[str]:
-    out = [key]
-    for a, b in ((" hall doorway", " - hall doorway"), ("hall door", "hall doorway"),
-                 (" door", " doorway"), ("hall ", "hallway "), (" hall", " hallway"),
-                 ("tv set", "tv"), ("  ", " ")):  # fmt: skip
-        if a in key:
-            out.append(key.replace(a, b))
-    out += [re.sub(r"\s+(?:room|area)$", "", key), re.sub(r"^(?:current|this|that)\s+", "", key)]
-    return list(dict.fromkeys(out))
-
-
 def named_places(graph: PlaceGraph) -> dict[str, tuple[str, str]]:
     """Every name and alias -> (kind, canonical name); kinds: room, doorway, object, start."""
     spec, out = graph.spec, {}
@@ -105,8 +95,9 @@ def named_places(graph: PlaceGraph) -> dict[str, tuple[str, str]]:
 def lookup(graph: PlaceGraph, text: str) -> tuple[str, str] | None:
     """(kind, name) of a named place, tolerating SCOUT spellings and small typos, or None."""
     names = named_places(graph)
-    key = normalize_place(text)
-    for v in _variants(key):
+    variants = place_variants(text)
+    key = variants[0]
+    for v in variants:
         if v in names:
             return names[v]
     for room in graph.spec.rooms:  # "<room> <object>": an object named with its room
@@ -156,19 +147,6 @@ def doorway_target(graph: PlaceGraph, d: Doorway, mode: str, pose: dict) -> Targ
 # ------------------------------------------------------------------ relative landmarks
 
 
-def sector_of(text: str) -> str | None:
-    """ahead | left | right | behind named by a phrase, or None."""
-    if re.search(r"\b(behind|back|came|entered|came in)\b", text):
-        return "behind"
-    if re.search(r"\bleft\b", text):
-        return "left"
-    if re.search(r"\bright\b", text):
-        return "right"
-    if re.search(r"\b(ahead|front|facing|forward|straight|across|next)\b", text):
-        return "ahead"
-    return None
-
-
 def _sector_cost(pose: dict, p: Point, sector: str | None) -> float:
     dist = math.dist((pose["x"], pose["y"]), p)
     if sector is None:
@@ -177,7 +155,7 @@ def _sector_cost(pose: dict, p: Point, sector: str | None) -> float:
     return dist + (50.0 if off > 80.0 else 0.0) + off / 45.0
 
 
-def pick_doorway(graph: PlaceGraph, pose: dict, text: str, want=None) -> Doorway | None:
+def pick_doorway(graph: PlaceGraph, pose: dict, p: TargetPhrase, want=None) -> Doorway | None:
     """The doorway of the current room a phrase points at ("on the left", "other", "second")."""
     here = current_room(graph, pose).name
     cands = [
@@ -187,9 +165,8 @@ def pick_doorway(graph: PlaceGraph, pose: dict, text: str, want=None) -> Doorway
     ]
     if not cands:
         return None
-    sector = sector_of(text)
-    ranked = sorted(cands, key=lambda d: _sector_cost(pose, d.center, sector))
-    k = 1 if re.search(r"\b(other|second)\b", text) and len(ranked) > 1 else 0
+    ranked = sorted(cands, key=lambda d: _sector_cost(pose, d.center, p.sector))
+    k = 1 if p.other and len(ranked) > 1 else 0
     return ranked[k]
 
 
@@ -197,19 +174,19 @@ def _other_room(d: Doorway, here: str) -> str:
     return d.rooms[1] if d.rooms[0] == here else d.rooms[0]
 
 
-def adjacent_room_target(graph: PlaceGraph, pose: dict, text: str, hallway: bool | None):
+def adjacent_room_target(graph: PlaceGraph, pose: dict, p: TargetPhrase, hallway: bool | None):
     """Into the neighbouring room (or hallway) through the doorway the phrase points at."""
     spec = graph.spec
 
     def want(d: Doorway, here: str) -> bool:
         return hallway is None or is_hallway(spec.room(_other_room(d, here))) == hallway
 
-    d = pick_doorway(graph, pose, text, want)
+    d = pick_doorway(graph, pose, p, want)
     if d is None and hallway is False:  # "into the room" from a room: any neighbour will do
-        d = pick_doorway(graph, pose, text)
+        d = pick_doorway(graph, pose, p)
     if d is None:
         kind = "hallway" if hallway else "room"
-        return Unresolved(f"no {kind} next to {current_room(graph, pose).name!r} for {text!r}")
+        return Unresolved(f"no {kind} next to {current_room(graph, pose).name!r} for {p.text!r}")
     here = current_room(graph, pose).name
     target = place_target(graph, "room", _other_room(d, here), "into", pose)
     sides = doorway_sides(graph, d.name)
@@ -218,25 +195,22 @@ def adjacent_room_target(graph: PlaceGraph, pose: dict, text: str, hallway: bool
     return target
 
 
-def wall_target(graph: PlaceGraph, pose: dict, text: str) -> Target:
+def wall_target(graph: PlaceGraph, pose: dict, p: TargetPhrase) -> Target:
     """Drive straight to the wall ahead / left / right / behind / at a compass side."""
-    compass = next((COMPASS[w] for w in text.split() if w in COMPASS and len(w) > 2), None)
-    if compass:
-        yaw = COMPASS_YAW_DEG[compass]
+    if p.compass:
+        yaw = COMPASS_YAW_DEG[p.compass]
     else:
-        yaw = pose["yaw_deg"] + SECTORS[sector_of(text) or "ahead"]
+        yaw = pose["yaw_deg"] + SECTORS[p.sector or "ahead"]
     yaw = yaw_wrap_deg(yaw)
     dist = clear_ahead(graph, pose, yaw)
-    if "halfway" in text:
+    if p.halfway:
         dist /= 2
     return Target(f"wall at {yaw:.0f} deg, {dist:.2f} m", yaw_deg=yaw, straight=dist)
 
 
-def hallway_end_target(graph: PlaceGraph, pose: dict, text: str) -> Target | Unresolved:
+def hallway_end_target(graph: PlaceGraph, pose: dict, p: TargetPhrase) -> Target | Unresolved:
     """The end of a hallway (the current one, or one named) nearest the robot's heading."""
-    m = re.search(r"end of (?:the )?(.+?)(?: ahead| in front of you)?$", text)
-    name = normalize_place(m.group(1)) if m else ""
-    hit = lookup(graph, name) if name not in ("hallway", "hall", "alley", "") else None
+    hit = lookup(graph, p.name) if p.name else None
     room = graph.spec.room(hit[1]) if hit and hit[0] == "room" else current_room(graph, pose)
     inset = graph.inset(room) + 0.1
     cx, cy = room.center
@@ -244,7 +218,7 @@ def hallway_end_target(graph: PlaceGraph, pose: dict, text: str) -> Target | Unr
         ends = [(room.x0 + inset, cy), (room.x1 - inset, cy)]
     else:
         ends = [(cx, room.y0 + inset), (cx, room.y1 - inset)]
-    if "halfway" in text:
+    if p.halfway:
         return Target(f"middle of {room.name}", goals=[room.center])
     if room.contains(pose["x"], pose["y"]):  # the end the robot is heading for
         end = min(ends, key=lambda p: abs(bearing(pose, p)))
@@ -253,20 +227,19 @@ def hallway_end_target(graph: PlaceGraph, pose: dict, text: str) -> Target | Unr
     return Target(f"end of {room.name} at ({end[0]:.2f}, {end[1]:.2f})", goals=[end])
 
 
-def center_target(graph: PlaceGraph, pose: dict, text: str) -> Target | Unresolved:
+def center_target(graph: PlaceGraph, pose: dict, p: TargetPhrase) -> Target | Unresolved:
     """The free centre of the current room, or of the room the phrase points at."""
-    if re.search(r"\b(current|this|the room|room)$", text) or sector_of(text) is None:
+    if p.current:
         room = current_room(graph, pose)
         return place_target(graph, "room", room.name, "to", pose)
-    return adjacent_room_target(graph, pose, text, None)
+    return adjacent_room_target(graph, pose, p, None)
 
 
-def parallel_target(graph: PlaceGraph, pose: dict, text: str) -> Target | Unresolved:
+def parallel_target(graph: PlaceGraph, pose: dict, p: TargetPhrase) -> Target | Unresolved:
     """Drive along the heading until level with a named place ("parallel with alley door 2")."""
-    name = re.sub(r"^(?:parallel|level|even) with\s+", "", text)
-    hit = lookup(graph, name)
+    hit = lookup(graph, p.name)
     if hit is None:
-        return Unresolved(f"no place called {name!r} in {graph.spec.name!r}")
+        return Unresolved(f"no place called {p.name!r} in {graph.spec.name!r}")
     p = _place_point(graph, *hit)
     yaw = math.radians(pose["yaw_deg"])
     along = (p[0] - pose["x"]) * math.cos(yaw) + (p[1] - pose["y"]) * math.sin(yaw)
@@ -284,31 +257,12 @@ def _place_point(graph: PlaceGraph, kind: str, name: str) -> Point:
 
 # ------------------------------------------------------------------ objects by description
 
-_ORDINAL = re.compile(r"^(?P<o>nearest|closest|first|farthest|furthest|second|next|other)\s+")
-_SIDE = re.compile(
-    r"\s+(?:(?:directly |straight |that is )?(?:ahead|in front)(?: of you)?|behind you"
-    r"|(?:on|to|at) (?:the |your )?(?:left|right)(?: side)?(?: of you)?)$"
-)
-_AROUND = re.compile(r"^(?:(?:right|left|far|near) side of|past|around|beyond|front of)\s+")
-_NOT_OBJECTS = {"room", "hallway", "hall", "space", "doorway", "door", "wall", "alley", "you"}
-_CLOSER = re.compile(
-    rf"^(?:(?P<n>{NUMBER_WORD_PATTERN})\s*(?P<unit>feet|foot|ft|meters?|m)?\s+)?"
-    r"(?:closer to|towards?|away from|from)\s+(?P<what>.+)$"
-)
 
-
-def describe_object(graph: PlaceGraph, pose: dict, text: str):
-    """(object, how) for "the nearest orange cone on the right", "bucket with rope", or None."""
-    m = _ORDINAL.match(text)
-    ordinal = m.group("o") if m else ""
-    rest = text[m.end() :] if m else text
-    side = _SIDE.search(rest)
-    sector = sector_of(side.group(0)) if side else None
-    core = _AROUND.sub("", rest[: side.start()] if side else rest)
-    words = [w.rstrip("s") for w in re.findall(r"[a-z0-9]+", core)]
-    if not words or words[-1] in _NOT_OBJECTS:
+def describe_object(graph: PlaceGraph, pose: dict, d: ObjectPhrase | None):
+    """The object an :class:`~asktoact.grounding.targets.ObjectPhrase` picks out, or None."""
+    if d is None:
         return None
-    objs = graph.spec.objects
+    words, objs = d.words, graph.spec.objects
 
     def names(o) -> set[str]:
         return {w.rstrip("s") for n in (o.name, *o.aliases) for w in n.split()}
@@ -319,35 +273,33 @@ def describe_object(graph: PlaceGraph, pose: dict, text: str):
     if not cands:
         return None
     here = (pose["x"], pose["y"])
-    ranked = sorted(cands, key=lambda o: _sector_cost(pose, (o.x, o.y), sector))
-    if ordinal in ("farthest", "furthest"):
+    ranked = sorted(cands, key=lambda o: _sector_cost(pose, (o.x, o.y), d.sector))
+    if d.ordinal in ("farthest", "furthest"):
         ranked = sorted(cands, key=lambda o: -math.dist(here, (o.x, o.y)))
-    k = 1 if ordinal in ("second", "other") and len(ranked) > 1 else 0
+    k = 1 if d.ordinal in ("second", "other") and len(ranked) > 1 else 0
     return ranked[k]
 
 
-def object_phrase_target(graph: PlaceGraph, pose: dict, text: str) -> Target | None:
+def object_phrase_target(graph: PlaceGraph, pose: dict, p: TargetPhrase) -> Target | None:
     """Objects described rather than named; "3 feet closer to X"; "halfway to X"."""
-    m = _CLOSER.match(text)
-    halfway = text.startswith("halfway to ")
-    core = m.group("what") if m else text[len("halfway to ") :] if halfway else text
+    a = p.approach
+    core, described = (a.what, a.obj) if a else (p.text, p.obj)
     hit = lookup(graph, core)
     point = _place_point(graph, *hit) if hit else None
-    obj = None if point else describe_object(graph, pose, core)
+    obj = None if point else describe_object(graph, pose, described)
     if obj is not None:
         point = (obj.x, obj.y)
     if point is None:
         return None
     what = hit[1] if hit else obj.name
-    if not (m or halfway):
+    if a is None:
         return place_target(graph, *(hit or ("object", obj.name)), "to", pose)
     yaw = heading_to(pose["x"], pose["y"], *point)
     room_left = math.dist((pose["x"], pose["y"]), point) - graph.clearance - 0.3
-    dist = room_left / 2 if halfway else room_left
-    if m and m.group("n"):
-        scale = 0.3048 if (m.group("unit") or "feet").startswith("f") else 1.0
-        dist = min(dist, (parse_number(m.group("n")) or 0.0) * scale)
-    if m and "away" in text:
+    dist = room_left / 2 if a.halfway else room_left
+    if a.distance_m is not None:
+        dist = min(dist, a.distance_m)
+    if a.away:
         return place_target(graph, *(hit or ("object", obj.name)), "to", pose)
     dist = max(0.0, min(dist, clear_ahead(graph, {**pose, "yaw_deg": yaw}, yaw)))
     return Target(f"{dist:.2f} m towards {what}", yaw_deg=yaw, straight=dist)
@@ -355,62 +307,48 @@ def object_phrase_target(graph: PlaceGraph, pose: dict, text: str) -> Target | N
 
 # ------------------------------------------------------------------ the resolver
 
-_RELATIVE = (
-    (re.compile(r"\b(end of|halfway down)\b"), hallway_end_target),
-    (re.compile(r"^(?:parallel|level|even) with "), parallel_target),
-    (re.compile(r"\b(center|centre|middle)\b"), center_target),
-    (re.compile(r"\bwalls?\b"), wall_target),
-)
-_AHEAD = re.compile(
-    r"^(?:as far as (?:you )?can|(?:you|ytou) can|forward|down the hall(?:way)?|you hit something"
-    r"|obstacle|obstruction|you reach the wall.*)$"
-)
+_RELATIVE = {
+    "end": hallway_end_target,
+    "parallel": parallel_target,
+    "center": center_target,
+    "wall": wall_target,
+}
 
 
-_NAMED_KIND = re.compile(r"^(\w+)\s+(room|hallway|hall|area|office|closet)$")
-"""One word naming a room ("dragon room"): when no name, alias or near-miss matched, the world
-has no such room; it is not "the room ahead" with a word the resolver does not know."""
-_DESCRIPTIVE = {
-    "next", "other", "adjacent", "this", "that", "current", "nearest", "closest", "near", "far",
-    "farthest", "first", "second", "third", "last", "big", "small", "large", "little", "main",
-    "dark", "open", "empty", "opposite", "same", "left", "right", "front", "back", "side",
-    "middle", "center", "centre", "new", "previous", "starting", "start", "final", "neighboring",
-    "neighbouring", "connecting", "entry", "whole",
-}  # fmt: skip
-
-
-def resolve(graph: PlaceGraph, mode: str, target: str, pose: dict) -> Target | Unresolved:
-    """Resolve a goto's ``mode`` and ``target`` (or a face landmark) from the robot's ``pose``."""
-    text = normalize_place(target or "")
-    text = re.sub(r"^(?:your|my)\s+", "", text)
-    if not text:
+def resolve(graph: PlaceGraph, phrase: TargetPhrase, pose: dict) -> Target | Unresolved:
+    """Resolve a read goto target or face landmark (:func:`asktoact.grounding.targets.parse_target`)
+    against this world from the robot's ``pose``: a named place first, then what the phrase's
+    form says."""
+    p, text = phrase, phrase.text
+    if p.form == "empty":
         return Unresolved("no target given")
     hit = lookup(graph, text)
     if hit is not None:
-        return place_target(graph, hit[0], hit[1], mode, pose)
-    if _CLOSER.match(text) or text.startswith("halfway to "):
-        described = object_phrase_target(graph, pose, text)
+        return place_target(graph, hit[0], hit[1], p.mode, pose)
+    if p.approach is not None:
+        described = object_phrase_target(graph, pose, p)
         if described is not None:
             return described
-    for pattern, fn in _RELATIVE:
-        if pattern.search(text):
-            return fn(graph, pose, text)
-    if _AHEAD.match(text):
+    if p.form in _RELATIVE:
+        return _RELATIVE[p.form](graph, pose, p)
+    if p.form == "ahead":
         dist = clear_ahead(graph, pose, pose["yaw_deg"])
         return Target(f"as far as clear ahead, {dist:.2f} m", straight=dist)
-    named = _NAMED_KIND.match(text)
-    if named and named.group(1) not in _DESCRIPTIVE:  # "the dragon room": a name it lacks
-        return Unresolved(f"no {named.group(2)} called {text!r} in {graph.spec.name!r}")
-    if re.search(r"\b(doorway|door|opening)\b", text):
-        d = pick_doorway(graph, pose, text)
+    if p.form == "unknown-name":  # "the dragon room": a name it lacks
+        return Unresolved(f"no {p.name} called {text!r} in {graph.spec.name!r}")
+    if p.form == "doorway":
+        d = pick_doorway(graph, pose, p)
         if d is None:
             return Unresolved(f"no doorway in {current_room(graph, pose).name!r}")
-        return doorway_target(graph, d, "through" if "through" in text else mode, pose)
-    if re.search(r"\b(hallway|hall|corridor)\b", text):
-        return adjacent_room_target(graph, pose, text, True)
-    if re.search(r"\b(room|space)\b", text):
-        return adjacent_room_target(graph, pose, text, False)
-    described = object_phrase_target(graph, pose, text)
+        return doorway_target(graph, d, "through" if p.through else p.mode, pose)
+    if p.form in ("hallway", "room"):
+        return adjacent_room_target(graph, pose, p, p.form == "hallway")
+    described = object_phrase_target(graph, pose, p)
     if described is not None:
         return described
     return Unresolved(f"no place, object or landmark called {text!r} in {graph.spec.name!r}")
+
+
+def resolve_text(graph: PlaceGraph, mode: str | None, target: str | None, pose: dict):
+    """:func:`resolve` of words: the grammar reads them (``parse_target``), this world resolves."""
+    return resolve(graph, parse_target(mode, target), pose)

@@ -8,16 +8,18 @@ nothing answers ``unresolved`` with the reason; a motion that fails answers the 
 status (``blocked``, ``timeout``).
 
 Labels whose clauses ran together without a comma ("move into tv hallway move to the end of
-the tv hallway", "face north move forward 3 feet") are split and run clause by clause.
+the tv hallway", "face north move forward 3 feet") are split by the grammar
+(:func:`asktoact.grounding.targets.reparse`) and run clause by clause; targets arrive read
+(:func:`~asktoact.grounding.targets.parse_target`), never as words sim/ parses.
 """
 
 from __future__ import annotations
 
 import math
-import re
 from typing import TYPE_CHECKING
 
-from asktoact.grounding.labels import Action, parse_label
+from asktoact.grounding.labels import Action
+from asktoact.grounding.targets import parse_target, reparse
 from asktoact.sim.landmarks import Target, Unresolved, resolve
 from asktoact.sim.places import PlaceGraph, build_place_graph
 from asktoact.sim.results import Outcome
@@ -30,10 +32,6 @@ MIN_SEGMENT_M = 0.03  # waypoints closer than this are skipped
 MIN_TURN_DEG = 0.5  # heading changes smaller than this are not turned
 TURN_BACK_OFF_M = 0.15  # reverse this far when a turn towards a waypoint is blocked, then retry
 # (re-enactment backs off a wall after a blocked move by its own WALL_BACK_OFF_M: another job)
-_RUN_ON = re.compile(r"\s+(?=(?:move|turn|go|stop|face|send|take|image|photo)\b)")
-_HEADING_DISTANCE = re.compile(
-    r"^(?P<h>north|south|east|west|north ?east|north ?west|south ?east|south ?west)\s+(?P<d>.+)$"
-)
 
 
 def place_graph(env: Env) -> PlaceGraph:
@@ -42,27 +40,6 @@ def place_graph(env: Env) -> PlaceGraph:
     if graph is None or graph.spec is not env.world:
         graph = env.__dict__["_place_graph"] = build_place_graph(env.world)
     return graph
-
-
-def reparse(a: Action) -> list[Action] | None:
-    """The actions a run-on or misfiled goto/face target stands for, or None if it is one."""
-    text = (a.target if a.kind == "goto" else a.landmark) or ""
-    head, *rest = _RUN_ON.split(text, maxsplit=1)
-    if rest:
-        lead = f"move {a.mode} {head}" if a.kind == "goto" else f"face {head}"
-        return list(parse_label(lead).actions) + list(parse_label(rest[0]).actions)
-    if a.kind == "goto" and text.startswith("face "):
-        return list(parse_label(text).actions)
-    m = _HEADING_DISTANCE.match(text)
-    if m:
-        moves = parse_label(f"move forward {m.group('d')}").actions
-        if len(moves) == 1 and moves[0].kind == "move":
-            return [Action("face", heading=m.group("h").replace(" ", "")), moves[0]]
-    if a.kind == "goto":
-        moves = parse_label(f"move forward {text}").actions
-        if len(moves) == 1 and moves[0].kind == "move":
-            return list(moves)
-    return None
 
 
 def _run_all(env: Env, actions: list[Action]) -> Outcome:
@@ -142,7 +119,7 @@ def execute_goto(env: Env, a: Action) -> Outcome:
     if actions is not None:
         return _run_all(env, actions)
     graph = place_graph(env)
-    target = resolve(graph, a.mode or "to", a.target or "", env.pose)
+    target = resolve(graph, parse_target(a.mode, a.target), env.pose)
     if isinstance(target, Unresolved):
         return Outcome("unresolved", target.reason)
     return drive_to(env, graph, target)
@@ -153,7 +130,7 @@ def execute_face_landmark(env: Env, a: Action) -> Outcome:
     actions = reparse(a)
     if actions is not None:
         return _run_all(env, actions)
-    target = resolve(place_graph(env), "to", a.landmark or "", env.pose)
+    target = resolve(place_graph(env), parse_target("to", a.landmark), env.pose)
     if isinstance(target, Unresolved):
         return Outcome("unresolved", target.reason)
     if target.straight is not None and target.yaw_deg is not None:

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 from asktoact.grounding.answers import _yes_no
 from asktoact.grounding.labels import actions_of, extract_attributes, normalize_text, parse_label
+from asktoact.grounding.numbers import number_problem
 from asktoact.grounding.replies import Reply, read_reply
 
 CANCELLED = "cancelled"
@@ -85,11 +86,22 @@ def said_before_acting(question, answer: Answer, final: str) -> str:
 
 def rejected_words(instruction: str) -> str:
     """What the robot says to a command it refuses."""
+    problem = number_problem(instruction)
+    if problem is not None:  # "move forward -5 feet": refused with the reason
+        return f"I cannot use {problem} in {instruction.strip()[:80]!r}; I will not move."
     return f"I did not understand {instruction.strip()[:80]!r}; I will not move."
 
 
+def refuses(reject, probs, instruction: str) -> bool:
+    """Whether the live loop refuses a command: a number it cannot use, or the reject option."""
+    if number_problem(instruction) is not None:
+        return True
+    return reject is not None and reject.refuses(probs, instruction)
+
+
 _NOT_PLACES = {"bit", "little", "more", "while", "way", "around", "further", "farther", "there",
-               "here", "it", "that", "this", "up", "down", "over", "again", "on", "ahead"}  # fmt: skip
+               "here", "it", "that", "this", "up", "down", "over", "again", "on", "ahead", "some",
+               "few", "next", "other", "behind", "front", "wall", "end"}  # fmt: skip
 
 
 def unknown_place(instruction: str, top1: str, env) -> str | None:
@@ -97,6 +109,7 @@ def unknown_place(instruction: str, top1: str, env) -> str | None:
     resolve (and the classifier's top-1 goes somewhere else), else None: the episode then ends
     ``unresolved`` with the resolver's reason instead of driving to a place nobody named."""
     from asktoact.grounding.answers import DIRECTION_WORDS, LENGTH_UNITS
+    from asktoact.grounding.targets import parse_target
     from asktoact.sim.landmarks import Unresolved, resolve
     from asktoact.sim.navigation import place_graph
 
@@ -104,11 +117,11 @@ def unknown_place(instruction: str, top1: str, env) -> str | None:
     if len(actions) != 1 or actions[0].kind != "goto" or not actions[0].target:
         return None
     a = actions[0]
-    words = set(re.findall(r"[a-z]+", a.target))
-    if not words or words & (_NOT_PLACES | set(DIRECTION_WORDS) | set(LENGTH_UNITS)):
-        return None  # "go forward a bit", "go over there": not a place name
+    said = set(re.findall(r"[a-z]+", normalize_text(instruction)))
+    if not a.target.strip() or said & (_NOT_PLACES | set(DIRECTION_WORDS) | set(LENGTH_UNITS)):
+        return None  # "go forward some", "go over there", "the room on the left": not a name
     if any(f.kind == "goto" and f.target == a.target for f in actions_of(top1)):
         return None
-    if not isinstance(resolve(place_graph(env), a.mode or "to", a.target, env.pose), Unresolved):
+    if not isinstance(resolve(place_graph(env), parse_target(a.mode, a.target), env.pose), Unresolved):
         return None
     return a.canonical()

@@ -9,7 +9,8 @@ import pytest
 from asktoact.grounding.labels import Action, parse_label
 from asktoact.sim import WORLDS, load_world_spec
 from asktoact.sim import constants as C
-from asktoact.sim.landmarks import Unresolved, lookup, resolve
+from asktoact.sim.landmarks import Unresolved, lookup
+from asktoact.sim.landmarks import resolve_text as resolve
 from asktoact.sim.navigation import place_graph, reparse
 from asktoact.sim.places import build_place_graph, object_approaches
 from asktoact.sim.raycast import WALL_GAP, ray_distance

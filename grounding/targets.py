@@ -1,0 +1,240 @@
+"""The text side of target resolution: a goto target or face landmark phrase -> :class:`TargetPhrase`.
+
+The grammar (:mod:`asktoact.grounding.labels`) leaves a goto's target and a face landmark as
+words ("the doorway on the left", "3 feet closer to the yellow cone", "end of the hallway").
+:func:`parse_target` reads those words once into a structured phrase: which form of place it
+names, the side it points at, an ordinal, a compass side, an approach distance, the object it
+describes. ``asktoact.sim.landmarks`` then resolves the structure against a world and a pose; it
+never reads English itself. :func:`place_variants` gives the spellings a named place may be
+written in (SCOUT's "conf room", "hall door"), which the world matches against its names.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+from asktoact.grounding.labels import (
+    COMPASS,
+    Action,
+    normalize_place,
+    parse_label,
+    split_target_clause,
+)
+from asktoact.grounding.numbers import NUMBER_WORD_PATTERN, parse_number
+
+FORMS = ("empty", "end", "parallel", "center", "wall", "ahead", "unknown-name", "doorway",
+         "hallway", "room", "object")  # fmt: skip
+"""What a phrase names when it is not a place the world knows by name, in the order tried:
+the end or middle of a hallway, a drive level with a place, the centre of a room, a wall, as far
+as is clear ahead, a room name the world lacks, a doorway, a hallway or room next to the robot's,
+else an object by description."""
+
+START_WORDS = (
+    "start", "start position", "starting position", "starting point", "start point",
+    "starting room", "beginning",
+)  # fmt: skip
+"""Words for the world's default start place."""
+GENERIC_HALLWAYS = ("hallway", "hall", "alley", "")
+"""``end of <these>`` means the hallway the robot is in, not a named one."""
+
+_RELATIVE = (
+    ("end", re.compile(r"\b(end of|halfway down)\b")),
+    ("parallel", re.compile(r"^(?:parallel|level|even) with ")),
+    ("center", re.compile(r"\b(center|centre|middle)\b")),
+    ("wall", re.compile(r"\bwalls?\b")),
+)
+_AHEAD = re.compile(
+    r"^(?:as far as (?:you )?can|(?:you|ytou) can|forward|down the hall(?:way)?|you hit something"
+    r"|obstacle|obstruction|you reach the wall.*)$"
+)
+_NAMED_KIND = re.compile(r"^(\w+)\s+(room|hallway|hall|area|office|closet)$")
+"""One word naming a room ("dragon room"): when no name, alias or near-miss matched, the world
+has no such room; it is not "the room ahead" with a word the resolver does not know."""
+_DESCRIPTIVE = {
+    "next", "other", "adjacent", "this", "that", "current", "nearest", "closest", "near", "far",
+    "farthest", "first", "second", "third", "last", "big", "small", "large", "little", "main",
+    "dark", "open", "empty", "opposite", "same", "left", "right", "front", "back", "side",
+    "middle", "center", "centre", "new", "previous", "starting", "start", "final", "neighboring",
+    "neighbouring", "connecting", "entry", "whole",
+}  # fmt: skip
+_SPOKEN_FORMS = (
+    ("doorway", re.compile(r"\b(doorway|door|opening)\b")),
+    ("hallway", re.compile(r"\b(hallway|hall|corridor)\b")),
+    ("room", re.compile(r"\b(room|space)\b")),
+)
+_ORDINAL = re.compile(r"^(?P<o>nearest|closest|first|farthest|furthest|second|next|other)\s+")
+_SIDE = re.compile(
+    r"\s+(?:(?:directly |straight |that is )?(?:ahead|in front)(?: of you)?|behind you"
+    r"|(?:on|to|at) (?:the |your )?(?:left|right)(?: side)?(?: of you)?)$"
+)
+_AROUND = re.compile(r"^(?:(?:right|left|far|near) side of|past|around|beyond|front of)\s+")
+_NOT_OBJECTS = {"room", "hallway", "hall", "space", "doorway", "door", "wall", "alley", "you"}
+_CLOSER = re.compile(
+    rf"^(?:(?P<n>{NUMBER_WORD_PATTERN})\s*(?P<unit>feet|foot|ft|meters?|m)?\s+)?"
+    r"(?:closer to|towards?|away from|from)\s+(?P<what>.+)$"
+)
+_HALFWAY_TO = "halfway to "
+
+
+@dataclass(frozen=True)
+class ObjectPhrase:
+    """An object described rather than named: "the nearest orange cone on the right"."""
+
+    words: tuple[str, ...]  # content words, a plural "s" dropped: ("orange", "cone")
+    ordinal: str = ""  # nearest | closest | first | farthest | furthest | second | next | other
+    sector: str | None = None  # ahead | left | right | behind, when the phrase says a side
+
+
+@dataclass(frozen=True)
+class Approach:
+    """Towards a place or object: "3 feet closer to X", "towards X", "halfway to X"."""
+
+    what: str  # the place or object phrase
+    halfway: bool = False  # "halfway to X": half the free distance
+    distance_m: float | None = None  # "3 feet closer": at most this far (None: all the way)
+    away: bool = False  # "away from X": treated as going to X, as before
+    obj: ObjectPhrase | None = None  # ``what`` read as an object description
+
+
+@dataclass(frozen=True)
+class TargetPhrase:
+    """A goto target or face landmark, read: the one structure ``sim.landmarks`` resolves."""
+
+    text: str  # the normalised phrase; a world first matches it against its place names
+    mode: str = "to"  # goto mode: into | through | to
+    form: str = "object"  # one of FORMS: what the phrase names when no place has its name
+    sector: str | None = None  # ahead | left | right | behind, the side the phrase points at
+    other: bool = False  # "the other / second doorway"
+    halfway: bool = False  # "halfway" anywhere: half the distance, or the middle of a hallway
+    compass: str | None = None  # "the north wall": a compass side
+    through: bool = False  # "through" said: go through the doorway
+    name: str = ""  # the place named inside the phrase ("end of <name>", "level with <name>")
+    current: bool = False  # "the center of this room": the robot's own room
+    approach: Approach | None = None
+    obj: ObjectPhrase | None = None  # the whole phrase read as an object description
+
+
+def sector_of(text: str) -> str | None:
+    """ahead | left | right | behind named by a phrase, or None."""
+    if re.search(r"\b(behind|back|came|entered|came in)\b", text):
+        return "behind"
+    if re.search(r"\bleft\b", text):
+        return "left"
+    if re.search(r"\bright\b", text):
+        return "right"
+    if re.search(r"\b(ahead|front|facing|forward|straight|across|next)\b", text):
+        return "ahead"
+    return None
+
+
+def place_variants(text: str) -> list[str]:
+    """The normalised phrase and the spellings it may stand for, most literal first."""
+    key = normalize_place(text)
+    out = [key]
+    for a, b in ((" hall doorway", " - hall doorway"), ("hall door", "hall doorway"),
+                 (" door", " doorway"), ("hall ", "hallway "), (" hall", " hallway"),
+                 ("tv set", "tv"), ("  ", " ")):  # fmt: skip
+        if a in key:
+            out.append(key.replace(a, b))
+    out += [re.sub(r"\s+(?:room|area)$", "", key), re.sub(r"^(?:current|this|that)\s+", "", key)]
+    return list(dict.fromkeys(out))
+
+
+def describe(text: str) -> ObjectPhrase | None:
+    """The object a phrase describes, or None when its last word is no object ("the room")."""
+    m = _ORDINAL.match(text)
+    ordinal = m.group("o") if m else ""
+    rest = text[m.end() :] if m else text
+    side = _SIDE.search(rest)
+    sector = sector_of(side.group(0)) if side else None
+    core = _AROUND.sub("", rest[: side.start()] if side else rest)
+    words = tuple(w.rstrip("s") for w in re.findall(r"[a-z0-9]+", core))
+    if not words or words[-1] in _NOT_OBJECTS:
+        return None
+    return ObjectPhrase(words, ordinal, sector)
+
+
+def _approach(text: str) -> Approach | None:
+    m = _CLOSER.match(text)
+    halfway = text.startswith(_HALFWAY_TO)
+    if not (m or halfway):
+        return None
+    what = m.group("what") if m else text[len(_HALFWAY_TO) :]
+    distance = None
+    if m and m.group("n"):
+        scale = 0.3048 if (m.group("unit") or "feet").startswith("f") else 1.0
+        distance = (parse_number(m.group("n")) or 0.0) * scale
+    away = bool(m) and "away" in text
+    return Approach(what, halfway=halfway, distance_m=distance, away=away, obj=describe(what))
+
+
+def _form(text: str) -> tuple[str, str]:
+    """(form, the name inside it) of a phrase no place is called."""
+    for form, pattern in _RELATIVE:
+        if pattern.search(text):
+            return form, _inner_name(form, text)
+    if _AHEAD.match(text):
+        return "ahead", ""
+    named = _NAMED_KIND.match(text)
+    if named and named.group(1) not in _DESCRIPTIVE:
+        return "unknown-name", named.group(2)
+    for form, pattern in _SPOKEN_FORMS:
+        if pattern.search(text):
+            return form, ""
+    return "object", ""
+
+
+def _inner_name(form: str, text: str) -> str:
+    if form == "parallel":
+        return re.sub(r"^(?:parallel|level|even) with\s+", "", text)
+    if form == "end":
+        m = re.search(r"end of (?:the )?(.+?)(?: ahead| in front of you)?$", text)
+        name = normalize_place(m.group(1)) if m else ""
+        return "" if name in GENERIC_HALLWAYS else name
+    return ""
+
+
+def parse_target(mode: str | None, target: str | None) -> TargetPhrase:
+    """Read a goto's ``mode`` and ``target`` (or a face landmark, mode ``to``) once."""
+    text = normalize_place(target or "")
+    text = re.sub(r"^(?:your|my)\s+", "", text)
+    mode = mode or "to"
+    if not text:
+        return TargetPhrase("", mode, "empty")
+    form, name = _form(text)
+    compass = next((COMPASS[w] for w in text.split() if w in COMPASS and len(w) > 2), None)
+    current = bool(re.search(r"\b(current|this|the room|room)$", text)) or sector_of(text) is None
+    return TargetPhrase(
+        text, mode, form, sector=sector_of(text), other=bool(re.search(r"\b(other|second)\b", text)),
+        halfway="halfway" in text, compass=compass, through="through" in text, name=name,
+        current=current, approach=_approach(text), obj=describe(text),
+    )  # fmt: skip
+
+
+_HEADING_DISTANCE = re.compile(
+    r"^(?P<h>north|south|east|west|north ?east|north ?west|south ?east|south ?west)\s+(?P<d>.+)$"
+)
+
+
+def reparse(a: Action) -> list[Action] | None:
+    """The actions a run-on or misfiled goto/face target stands for, or None if it is one:
+    "kitchen turn left" (a clause run into the target), "face north" filed as a goto, "north 3
+    feet" (a heading and a distance), "3 feet" (a bare distance filed as a goto)."""
+    text = (a.target if a.kind == "goto" else a.landmark) or ""
+    head, rest = split_target_clause(text)
+    if rest is not None:
+        lead = f"move {a.mode} {head}" if a.kind == "goto" else f"face {head}"
+        return list(parse_label(lead).actions) + list(parse_label(rest).actions)
+    if a.kind == "goto" and text.startswith("face "):
+        return list(parse_label(text).actions)
+    m = _HEADING_DISTANCE.match(text)
+    if m:
+        moves = parse_label(f"move forward {m.group('d')}").actions
+        if len(moves) == 1 and moves[0].kind == "move":
+            return [Action("face", heading=m.group("h").replace(" ", "")), moves[0]]
+    if a.kind == "goto":
+        moves = parse_label(f"move forward {text}").actions
+        if len(moves) == 1 and moves[0].kind == "move":
+            return list(moves)
+    return None
