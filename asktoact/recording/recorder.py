@@ -116,6 +116,7 @@ class Recorder:
         self.tally = {"episodes": 0, "asked": 0, "scored": 0, "correct": 0}
         self._last_pose: dict | None = None
         self._pinholes: set[tuple] = set()
+        self._last_image: tuple | None = None  # (frame array, its archetype): see _image
         self.saved = False  # whether the file sink is open (see _save)
         self.bounds: tuple[float, float, float, float] | None = None  # the house, once logged
         self._robot_drawn = False
@@ -350,7 +351,7 @@ class Recorder:
         self._log_poses(rows.downsample(traj, int(self.config.max_pose_samples)), t0)
         self._at(duration)
         if traj:
-            strip = [(float(p["x"]), float(p["y"]), 0.02) for p in traj]
+            strip = np.array([(p["x"], p["y"], 0.02) for p in traj], dtype=np.float32)
             self.stream.log(
                 TRAJECTORY, rr.LineStrips3D([strip], colors=[(30, 120, 230)], radii=[0.05])
             )
@@ -413,33 +414,32 @@ class Recorder:
                             centers=[(0, 0, 0.12)], colors=[(240, 190, 20)],
                             fill_mode="solid"), static=True)  # fmt: skip
             self._robot_drawn = True
-        yaw = np.deg2rad(float(pose.get("yaw_deg", 0.0)))
         self.stream.log(
             ROBOT,
             rr.Transform3D(
                 translation=(float(pose["x"]), float(pose["y"]), 0.0),
-                rotation=rr.RotationAxisAngle(axis=(0, 0, 1), radians=float(yaw)),
-            ),
+                quaternion=rr.Quaternion(xyzw=scene.yaw_quat_xyzw(pose.get("yaw_deg", 0.0))),
+            ),  # quaternions everywhere on this entity: _log_poses sends them as columns
         )
 
     def _log_poses(self, points: list[dict], t0: float) -> None:
         """The robot's transform at each trajectory sample, in one columnar call."""
         if not points:
             return
-        times = [self.sim_offset + float(p.get("t", 0.0)) - t0 for p in points]
-        yaw = np.deg2rad([float(p.get("yaw_deg", 0.0)) for p in points])
+        xyt = np.array([(p["x"], p["y"], p.get("t", 0.0), p.get("yaw_deg", 0.0)) for p in points],
+                       dtype=np.float64)  # fmt: skip
+        half = np.deg2rad(xyt[:, 3]) / 2
+        quats = np.zeros((len(points), 4), np.float32)  # (x, y, z, w): a yaw about +z
+        quats[:, 2], quats[:, 3] = np.sin(half), np.cos(half)
+        translation = np.zeros((len(points), 3), np.float32)
+        translation[:, :2] = xyt[:, :2]
         self.stream.send_columns(
             ROBOT,
             indexes=[
-                rr.TimeColumn(TIMELINE_EPISODE, sequence=[self.episode] * len(points)),
-                rr.TimeColumn(TIMELINE_SIM, duration=times),
+                rr.TimeColumn(TIMELINE_EPISODE, sequence=np.full(len(points), self.episode)),
+                rr.TimeColumn(TIMELINE_SIM, duration=self.sim_offset + xyt[:, 2] - t0),
             ],
-            columns=rr.Transform3D.columns(
-                translation=[(float(p["x"]), float(p["y"]), 0.0) for p in points],
-                rotation_axis_angle=[
-                    rr.RotationAxisAngle(axis=(0, 0, 1), radians=float(a)) for a in yaw
-                ],  # fmt: skip
-            ),
+            columns=rr.Transform3D.columns(translation=translation, quaternion=quats),
         )
 
     def _log_frame(self, path: str, frame: np.ndarray, pose: dict | None, camera: str,
@@ -459,7 +459,17 @@ class Recorder:
             mount_path = CAMERA_COMMAND_MOUNT if path == CAMERA_COMMAND else CAMERA_AFTER_MOUNT
             self.stream.log(mount_path, rr.Transform3D(
                 translation=translation, quaternion=rr.Quaternion(xyzw=quat)))  # fmt: skip
-        self.stream.log(path, image_archetype(frame, self.config.jpeg_quality))
+        self.stream.log(path, self._image(frame))
+
+    def _image(self, frame: np.ndarray):
+        """The frame's archetype, encoded once: an after-action frame is usually the very array
+        the next command's frame is (the runner reuses it), so its JPEG is reused too."""
+        last = self._last_image
+        if last is not None and last[0] is frame:
+            return last[1]
+        archetype = image_archetype(frame, self.config.jpeg_quality)
+        self._last_image = (frame, archetype)
+        return archetype
 
 
 ROBOT_HALF_SIZE = (0.254, 0.215, 0.12)  # the Jackal's footprint (sim/constants.FOOTPRINT_HALF)

@@ -59,15 +59,20 @@ def index_row(rec: dict) -> dict[str, str]:
     return dict(zip(EPISODE_COLUMNS, values, strict=True))
 
 
-EXTRA_LINES = (("robot_says", "robot says"), ("model_name", "model"), ("image", "image"))
-"""Optional record fields said in the dialogue when present: (key, words)."""
+OWN_STATUS = ("cancelled", "rejected")  # statuses the episode sets itself, not the executor
 
 
 def verdict_lines(rec: dict) -> list[tuple[str, str]]:
-    """Dialogue lines at the end of an episode: optional extras, then gold and correctness."""
+    """Dialogue lines at the end of an episode: what the robot said back, a status of the
+    episode's own (cancelled, rejected), the grounding model and the image it read, then the
+    gold label and the correctness when the gold is known."""
     i = rec.get("index")
-    lines = [(f"{words}: {rec[key]}", "INFO") for key, words in EXTRA_LINES
-             if isinstance(rec.get(key), str) and rec[key]]  # fmt: skip
+    lines = [(f"robot says: {words}", "INFO") for words in rec.get("said") or [] if words]
+    if rec.get("status") in OWN_STATUS:
+        lines.append((f"[{i}] status: {rec['status']}", "WARN"))
+    if rec.get("grounding_model"):
+        image = rec.get("grounding_image") or "none"
+        lines.append((f"grounding: {rec['grounding_model']}; image: {image}", "DEBUG"))
     gold, correct = rec.get("gold_label"), rec.get("correct")
     if gold is not None and correct is not None:
         mark = "✓ correct" if correct else f"✗ wrong (final: {rec.get('final_label')})"

@@ -107,10 +107,8 @@ def _poses(data: dict, episode: int) -> list[tuple[float, float, float]]:
         if row[P.TIMELINE_EPISODE] != episode or not row.get("Transform3D:translation"):
             continue
         x, y, _ = row["Transform3D:translation"][0]
-        rot = (row.get("Transform3D:rotation_axis_angle") or [None])[0]
-        yaw = 0.0
-        if rot:
-            yaw = float(rot["angle"]) * (1 if rot["axis"][2] >= 0 else -1)
+        quat = (row.get("Transform3D:quaternion") or [None])[0]
+        yaw = 2 * float(np.arctan2(quat[2], quat[3])) if quat else 0.0  # a yaw about +z
         out.append((float(x), float(y), yaw))
     return out
 

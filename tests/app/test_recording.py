@@ -99,8 +99,9 @@ def test_image_size_and_pose_moves(written):
     poses = [r for r in data[R.ROBOT] if r["episode"] == 0]
     xs = [r["Transform3D:translation"][0][0] for r in poses]
     assert len(poses) <= 5 + 2 and xs[-1] - xs[0] == pytest.approx(1.0, abs=1e-5)
-    angle = poses[-1]["Transform3D:rotation_axis_angle"][0]["angle"]
-    assert angle == pytest.approx(np.deg2rad(45.0), abs=1e-5)
+    x, y, z, w = poses[-1]["Transform3D:quaternion"][0]
+    assert 2 * np.arctan2(z, w) == pytest.approx(np.deg2rad(45.0), abs=1e-5)
+    assert all("Transform3D:rotation_axis_angle" not in r for r in poses)  # one representation
 
 
 def test_sim_time_runs_on_across_episodes(written):
@@ -188,3 +189,13 @@ def test_no_episode_leaves_an_existing_file_alone(tmp_path, capsys):
         rec.log_world(BOXES)  # the world is logged, but no episode ever begins
     assert path.read_bytes() == b"an older recording"
     assert "no episode was recorded" in capsys.readouterr().err
+
+
+def test_verdict_lines_say_what_the_robot_said_and_its_own_status():
+    from asktoact.recording.rows import verdict_lines
+
+    rec = {"index": 4, "said": ["OK, I will stop."], "status": "cancelled", "gold_label": None,
+           "correct": None, "grounding_model": "tfidf (text)", "grounding_image": "none"}  # fmt: skip
+    assert verdict_lines(rec) == [("robot says: OK, I will stop.", "INFO"),
+                                  ("[4] status: cancelled", "WARN"),
+                                  ("grounding: tfidf (text); image: none", "DEBUG")]  # fmt: skip
