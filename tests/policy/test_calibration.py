@@ -63,3 +63,22 @@ def test_calibration_record_round_trips_and_rejects_bad_input(tmp_path):
     assert report["test"]["ece_calibrated"] < report["test"]["ece_raw"]
     path = write_reliability_diagram(tmp_path / "rel.png", report, "test")
     assert path.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_the_agent_reads_calibrated_probabilities_and_policy_json_keeps_the_temperature(tmp_path):
+    from asktoact.policy import AskToAct, ThresholdPolicy, load_agent, save_policy
+
+    classes = ["turn left 90 degrees", "turn right 90 degrees", "send image"]
+    probs = np.array([0.6, 0.3, 0.1])
+    calibrated = AskToAct(
+        policy=ThresholdPolicy(tau=0.25), calibration=Calibration("temperature", 3.0)
+    )
+    raw = AskToAct(policy=ThresholdPolicy(tau=0.25))
+    d_raw, d_cal = raw.decide(probs, classes, "turn"), calibrated.decide(probs, classes, "turn")
+    assert d_raw.margin == pytest.approx(0.3) and not d_raw.asked
+    assert d_cal.margin < 0.25 and d_cal.asked  # T = 3 softens the margin below tau
+    assert d_cal.top_labels == d_raw.top_labels
+    save_policy(tmp_path, calibrated)
+    again = load_agent(tmp_path)
+    assert again.calibration == Calibration("temperature", 3.0)
+    assert again.decide(probs, classes, "turn").margin == pytest.approx(d_cal.margin)
