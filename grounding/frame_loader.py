@@ -27,10 +27,10 @@ import numpy as np
 from asktoact.base import ArtifactError, write_json
 from asktoact.grounding.frames import command_frame, read_index
 from asktoact.grounding.images import ImageEncoder, read_image
+from asktoact.grounding.scout import SCOUT_ROOT_ENV
 
 FRAMES_ENV = "ASKTOACT_FRAMES"
 CACHE_ENV = "ASKTOACT_CACHE"
-SCOUT_ROOT_ENV = "SCOUT_ROOT"
 
 
 class FrameSource:
