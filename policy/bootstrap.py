@@ -27,7 +27,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 DEFAULT_RESAMPLES = 2000
-DEFAULT_SEED = 20250611
+BOOTSTRAP_SEED = 20250611
 DEFAULT_LEVEL = 0.95
 MIN_RESAMPLES = 1000
 
@@ -78,7 +78,7 @@ def bootstrap_means(
     groups: Sequence,
     *,
     resamples: int = DEFAULT_RESAMPLES,
-    seed: int = DEFAULT_SEED,
+    seed: int = BOOTSTRAP_SEED,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The pooled mean of each value array on the original sample and on each resample.
 
@@ -109,7 +109,7 @@ def bootstrap_mean(
     groups: Sequence,
     *,
     resamples: int = DEFAULT_RESAMPLES,
-    seed: int = DEFAULT_SEED,
+    seed: int = BOOTSTRAP_SEED,
     level: float = DEFAULT_LEVEL,
 ) -> Interval:
     """The mean of per-episode ``values`` (e.g. 0/1 correct) with its group-bootstrap interval."""
@@ -124,7 +124,7 @@ def paired_difference(
     groups: Sequence,
     *,
     resamples: int = DEFAULT_RESAMPLES,
-    seed: int = DEFAULT_SEED,
+    seed: int = BOOTSTRAP_SEED,
     level: float = DEFAULT_LEVEL,
 ) -> Interval:
     """mean(a) - mean(b) on the same episodes, with its paired group-bootstrap interval."""

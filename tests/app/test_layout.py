@@ -1,0 +1,108 @@
+"""The rooms stay where docs/architecture.md draws them: no import cycles (imports inside
+functions included), grounding/ imports neither policy/ nor sim/, sim/ never imports policy/ and
+parses no English (no regular expressions), one definition of the shared constants."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+PACKAGES = {"asktoact": "asktoact", "grounding": "asktoact.grounding",
+            "policy": "asktoact.policy", "sim": "asktoact.sim"}  # fmt: skip
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for folder, pkg in PACKAGES.items():
+        for f in (ROOT / folder).rglob("*.py"):
+            parts = [
+                p for p in f.relative_to(ROOT / folder).with_suffix("").parts if p != "__init__"
+            ]
+            out[".".join([pkg, *parts])] = f
+    return out
+
+
+def _imports(path: Path, known: dict) -> set[str]:
+    """Project modules ``path`` imports anywhere, TYPE_CHECKING blocks aside."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    skip = {id(x) for n in ast.walk(tree) if isinstance(n, ast.If)
+            and "TYPE_CHECKING" in ast.unparse(n.test) for x in ast.walk(n)}  # fmt: skip
+    out = set()
+    for n in ast.walk(tree):
+        if id(n) in skip:
+            continue
+        names = [a.name for a in n.names] if isinstance(n, ast.Import) else []
+        if isinstance(n, ast.ImportFrom) and n.module and n.level == 0:
+            names = [n.module, *(f"{n.module}.{a.name}" for a in n.names)]
+        for t in names:
+            while t and t not in known:
+                t = t.rpartition(".")[0]
+            if t:
+                out.add(t)
+    return out
+
+
+GRAPH = {m: _imports(f, _modules()) for m, f in _modules().items()}
+
+
+def _cycles() -> list[list[str]]:
+    """Strongly connected components of more than one module (a package's own init aside)."""
+    edges = {m: {t for t in ts if t != m and not m.startswith(t + ".")} for m, ts in GRAPH.items()}
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    found: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in edges[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while not comp or comp[-1] != v:
+                comp.append(stack.pop())
+            if len(comp) > 1:
+                found.append(sorted(comp))
+
+    for v in edges:
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_no_import_cycles():
+    assert _cycles() == []
+
+
+def test_the_layers_import_downwards_only():
+    for mod, targets in GRAPH.items():
+        if mod.startswith("asktoact.grounding"):
+            assert not {t for t in targets if t.startswith(("asktoact.policy", "asktoact.sim"))}, (
+                mod
+            )
+        if mod.startswith("asktoact.sim"):
+            assert not {t for t in targets if t.startswith("asktoact.policy")}, mod
+
+
+def test_sim_parses_no_english():
+    for f in (ROOT / "sim").glob("*.py"):
+        tree = ast.parse(f.read_text(encoding="utf-8"))
+        uses_re = any(isinstance(n, ast.Import) and any(a.name == "re" for a in n.names)
+                      for n in ast.walk(tree))  # fmt: skip
+        assert not uses_re, f"{f.name} imports re: the text side belongs in grounding/"
+
+
+def test_shared_constants_are_defined_once():
+    for name in ("SCOUT_ROOT_ENV", "DEFAULT_SEED", "DEFAULT_TAU", "TOP_K", "RESET_SEED",
+                 "EPISODES_FILE"):  # fmt: skip
+        homes = [m for m, f in _modules().items()
+                 if any(isinstance(n, ast.Assign) and any(getattr(t, "id", None) == name
+                                                          for t in n.targets)
+                        for n in ast.parse(f.read_text(encoding="utf-8")).body)]  # fmt: skip
+        assert len(homes) == 1, (name, homes)
