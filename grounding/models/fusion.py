@@ -58,6 +58,7 @@ class FusionConfig:
     max_length: int = 256
     freeze_text: bool = False  # CPU variant: only the head trains, on cached text features
     threads: int = 0
+    device: str = ""  # "" = cuda when available, else cpu; or "cpu", "cuda", "cuda:1"
     select_best: bool = True
     seed: int = 42
     progress: bool = True
@@ -137,7 +138,21 @@ class FusionClassifier(TextClassifier):
         except (OSError, ValueError) as exc:
             raise ArtifactError(f"cannot load text model {source!r}: {exc}") from None
         self.net = _net(text, self.encoder.dim, len(classes), self.config.dropout)
+        self.net.to(self.device)
         self.classes_, self.source_ = classes, str(source)
+
+    @property
+    def device(self) -> str:
+        """The torch device the network runs on."""
+        import torch
+
+        return self.config.device or ("cuda" if torch.cuda.is_available() else "cpu")
+
+    def _batch(self, ids: list[list[int]]) -> dict:
+        from asktoact.grounding.models import transformer_train as tt
+
+        pad = self.tokenizer.pad_token_id or 0
+        return {k: v.to(self.device) for k, v in tt.collate(ids, pad).items()}
 
     def _image(self, frames: list[dict], fit: bool = False):
         import torch
@@ -148,7 +163,8 @@ class FusionClassifier(TextClassifier):
             self.img_mean = seen.mean(axis=0) if len(seen) else np.zeros(emb.shape[1])
             self.img_std = (seen.std(axis=0) if len(seen) else np.ones(emb.shape[1])) + 1e-6
         z = (emb - self.img_mean) / self.img_std * mask[:, None]
-        return torch.from_numpy(np.hstack([z, 1.0 - mask[:, None]]).astype(np.float32))
+        out = torch.from_numpy(np.hstack([z, 1.0 - mask[:, None]]).astype(np.float32))
+        return out.to(self.device)
 
     def _tokens(self, texts: Sequence[str]) -> list[list[int]]:
         from asktoact.grounding.models import transformer_train as tt
@@ -159,16 +175,13 @@ class FusionClassifier(TextClassifier):
         """Pooled text features of token rows (eval mode, no gradient)."""
         import torch
 
-        from asktoact.grounding.models import transformer_train as tt
-
-        pad = self.tokenizer.pad_token_id or 0
-        out = torch.zeros((len(ids), self.net.encoder.config.hidden_size))
+        out = torch.zeros((len(ids), self.net.encoder.config.hidden_size), device=self.device)
         order = sorted(range(len(ids)), key=lambda i: len(ids[i]))
         self.net.eval()
         with torch.inference_mode():
             for s in range(0, len(order), batch_size):
                 idx = order[s : s + batch_size]
-                out[idx] = self.net.text_features(**tt.collate([ids[i] for i in idx], pad))
+                out[idx] = self.net.text_features(**self._batch([ids[i] for i in idx]))
         return out
 
     def fit(self, train_rows: Sequence[dict], val_rows: Sequence[dict] | None = None):
@@ -179,6 +192,7 @@ class FusionClassifier(TextClassifier):
         ids = self._tokens([r["instruction"] for r in train_rows])
         img = self._image([as_frame(r.get("frame")) for r in train_rows], fit=True)
         y = torch.tensor(label_indices(self.classes_, [r["label"] for r in train_rows]))
+        y = y.to(self.device)
         val = None
         if val_rows:
             val = (self._tokens([r["instruction"] for r in val_rows]),
@@ -192,7 +206,7 @@ class FusionClassifier(TextClassifier):
 
         from asktoact.grounding.models import transformer_train as tt
 
-        cfg, pad = self.config, self.tokenizer.pad_token_id or 0
+        cfg = self.config
         loss_fn = torch.nn.CrossEntropyLoss()
         if cfg.freeze_text:
             for p in self.net.encoder.parameters():
@@ -206,7 +220,7 @@ class FusionClassifier(TextClassifier):
             val_feats = None
 
             def step(b):
-                text = self.net.text_features(**tt.collate([ids[i] for i in b], pad))
+                text = self.net.text_features(**self._batch([ids[i] for i in b]))
                 return loss_fn(self.net.head(text, img[b]), y[b])
 
         params = [p for p in self.net.parameters() if p.requires_grad]
@@ -235,7 +249,7 @@ class FusionClassifier(TextClassifier):
         feats = val_feats if val_feats is not None else self._text_feats(ids, 16)
         with torch.inference_mode():
             logits = self.net.head(feats, img)
-        return float(np.mean(logits.argmax(1).numpy() == gold))
+        return float(np.mean(logits.argmax(1).cpu().numpy() == gold))
 
     def predict_proba(self, instructions: Sequence[str], images=None) -> np.ndarray:
         """Softmax over ``classes_``; ``images``: one frame record, path or RGB array per
@@ -253,7 +267,7 @@ class FusionClassifier(TextClassifier):
         feats = self._text_feats(self._tokens(texts), self.config.eval_batch_size)
         with torch.inference_mode():
             logits = self.net.head(feats, self._image([as_frame(i) for i in images]))
-        return softmax(logits.numpy())
+        return softmax(logits.float().cpu().numpy())
 
     def save(self, folder: str | Path) -> Path:
         """Text encoder (``hf/``), head and standardisation (safetensors), ``model.json``."""
@@ -266,7 +280,9 @@ class FusionClassifier(TextClassifier):
         self.tokenizer.save_pretrained(folder / HF_DIR)
         import torch
 
-        head = {k: v.contiguous() for k, v in self.net.classifier.state_dict().items()}
+        head = {
+            k: v.detach().cpu().contiguous() for k, v in self.net.classifier.state_dict().items()
+        }
         head["img_mean"] = torch.as_tensor(self.img_mean, dtype=torch.float64)
         head["img_std"] = torch.as_tensor(self.img_std, dtype=torch.float64)
         save_file(head, str(folder / HEAD))
@@ -295,6 +311,7 @@ class FusionClassifier(TextClassifier):
             clf.net = _net(text, clf.encoder.dim, len(clf.classes_), clf.config.dropout)
             clf.img_mean, clf.img_std = head.pop("img_mean").numpy(), head.pop("img_std").numpy()
             clf.net.classifier.load_state_dict(head)
+            clf.net.to(clf.device)
         except Exception as exc:  # transformers/safetensors/torch raise many types
             raise ArtifactError(f"{folder}: cannot read the fusion model ({exc})") from None
         clf.net.eval()
