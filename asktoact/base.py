@@ -104,8 +104,13 @@ def iter_jsonl(path: str | Path, check: Callable[[object], str | None]) -> Itera
     ``check`` rejects (it returns the reason, else None), raises ArtifactError naming file and
     line. Every JSON-lines file the project reads goes through here."""
     path = Path(path)
-    with path.open(encoding="utf-8") as fh:
-        for lineno, line in enumerate(fh, 1):
+    with path.open("rb") as fh:
+        for lineno, raw in enumerate(fh, 1):
+            try:
+                line = raw.decode("utf-8")
+            except UnicodeDecodeError as exc:  # binary bytes in a split file
+                raise ArtifactError(f"{path}:{lineno}: not UTF-8 text (byte {exc.start + 1} of "
+                                    "the line)") from None  # fmt: skip
             if not line.strip():
                 continue
             try:

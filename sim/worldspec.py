@@ -30,6 +30,10 @@ def load_world(path: str | Path) -> WorldSpec:
         raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise WorldSpecError(f"world spec not found: {path}") from None
+    except UnicodeDecodeError as exc:
+        raise WorldSpecError(f"world spec {path} is not UTF-8 text (byte {exc.start})") from None
+    except (IsADirectoryError, PermissionError) as exc:
+        raise WorldSpecError(f"cannot read world spec {path}: {exc.strerror}") from None
     except tomllib.TOMLDecodeError as exc:
         raise WorldSpecError(f"world spec {path} is not valid TOML: {exc}") from None
     try:
