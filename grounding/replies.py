@@ -167,3 +167,27 @@ def stated_slots(instruction: object) -> dict[str, str]:
     if (d := distance_value(t, bare=move and "direction" in out)) and "angle" not in out:
         out["distance"] = d
     return out
+
+
+def stated_place(instruction: object, known_targets) -> dict[str, str]:
+    """The place a one-goto command names, when the label vocabulary knows it (or a near-miss
+    of it: "the kitchn"): ``{"target": name}``, plus ``traversal`` when the command says
+    ``into`` or ``through`` ("go to" is left to the classifier: commanders say it of rooms they
+    mean to enter)."""
+    import difflib
+
+    actions = parse_label(instruction).actions
+    if len(actions) != 1 or actions[0].kind != "goto" or not actions[0].target:
+        return {}
+    a, known = actions[0], set(known_targets)
+    if a.target in known:
+        name = a.target
+    else:
+        close = difflib.get_close_matches(a.target, sorted(known), n=1, cutoff=0.86)
+        if not close:
+            return {}
+        name = close[0]
+    out = {"target": name}
+    if a.mode in ("into", "through"):
+        out["traversal"] = a.mode
+    return out

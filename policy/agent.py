@@ -26,11 +26,11 @@ import numpy as np
 
 from asktoact.base import ArtifactError, write_json
 from asktoact.grounding.models.base import TOP_K
-from asktoact.grounding.replies import stated_slots
+from asktoact.grounding.replies import stated_place, stated_slots
 from asktoact.policy import signals
 from asktoact.policy.ask import ThresholdPolicy, policy_from_dict
 from asktoact.policy.calibration import Calibration
-from asktoact.policy.fill import constrain, fill_resolve, question_avoiding
+from asktoact.policy.fill import constrain, fill_resolve, label_targets, question_avoiding
 from asktoact.policy.mechanisms import MECHANISMS, prune, rerun_text
 from asktoact.policy.questions import Question, QuestionTyper
 
@@ -120,6 +120,8 @@ class AskToAct:
         if self.calibration is not None:  # temperature scaling keeps the ranking, moves the margin
             p = self.calibration.apply(p[None, :])[0]
         stated = stated_slots(instruction) if self.mechanism == "fill" else {}
+        if self.mechanism == "fill":
+            stated.update(stated_place(instruction, label_targets(tuple(classes))))
         if stated:  # fill: the command's own values are written into the candidates first
             classes, p = constrain(p, classes, stated, self.k)
         idx = signals.top_k(p, self.k)

@@ -203,3 +203,11 @@ def fill_resolve(question, candidates: Sequence[str], answer: str | None, slots=
     if answer is not None:
         values[question.slot] = answer
     return fill(candidates, values, question.proposed)
+
+
+@lru_cache(maxsize=8)
+def label_targets(classes: tuple[str, ...]) -> frozenset[str]:
+    """The goto targets the label vocabulary names (the places the classifier knows)."""
+    return frozenset(
+        a.target for c in classes for a in actions_of(c) if a.kind == "goto" and a.target
+    )

@@ -1,18 +1,20 @@
 """The reject option: commands the robot does not understand get no action.
 
-A classifier over a closed label set always names some label, so "asdf qwerty blorp" or "make
-me a sandwich" would otherwise be carried out (or asked about). Two signals flag such input:
+A classifier over a closed label set always names some label, so "asdf qwerty blorp" or "play
+some music for me" would otherwise be carried out (or asked about). Two signals flag such input:
 
-- ``known``: the share of the command's words that occur in the training instructions (the
-  training vocabulary); nonsense and out-of-domain requests are mostly unknown words;
+- ``known``: the share of the command's content words (not stopwords, not the place a goto
+  names) that occur in the training instructions or are the grammar's own words (numbers, units,
+  directions, verbs); nonsense and out-of-domain requests are mostly unknown words;
 - ``top1``: the classifier's top-1 probability; unfamiliar commands spread it thin.
 
-:meth:`RejectOption.fit` chooses one threshold per signal on the *validation* split, each the
-largest grid value that rejects at most ``max_false_reject / 2`` of the validation commands (all
-of which are real, in-domain commands), so the two together reject at most ``max_false_reject``
-of them. A command is refused when either signal falls below its threshold. Its false-reject
-rate on the test split and its rejection rate on written nonsense are reported by
-:func:`reject_report`; nothing about the test split or the nonsense picks the thresholds.
+A command is refused when its known share is at most ``max_known``, or when it has an unknown
+word and its top-1 probability is below ``min_top1`` (a vague but fully known command, "rotate",
+is asked about, not refused). :meth:`RejectOption.fit` chooses each threshold on the
+*validation* split: the largest grid value that refuses at most ``max_false_reject / 2`` of the
+validation commands (all real, in-domain commands), so the two together refuse at most
+``max_false_reject`` of them. The false-reject rate on the test split and the rejection rate on
+written nonsense are reported by :func:`reject_report`; neither picks the thresholds.
 """
 
 from __future__ import annotations
@@ -43,7 +45,17 @@ def _grammar_words() -> frozenset:
     from asktoact.grounding.numbers import TENS_WORDS, UNITS_WORDS
 
     return frozenset({*DIRECTION_WORDS, *LENGTH_UNITS, *COMPASS, *UNITS_WORDS, *TENS_WORDS,
-                      "hundred", "half", "quarter", "degree", "degrees"})  # fmt: skip
+                      "hundred", "half", "quarter", "degree", "degrees", "turn", "rotate", "spin",
+                      "face", "move", "go", "drive", "head", "back", "up", "into", "through",
+                      "send", "take", "image", "photo", "picture", "stop", "cancel"})  # fmt: skip
+
+
+STOPWORDS = frozenset(
+    "a an the to of for me my you your i it is are be and or then please can could would will"
+    " some this that there here in on at with".split()
+)
+"""Words that say nothing about the domain: a known "a" or "the" must not make "make me a
+sandwich" look familiar."""
 
 
 GRAMMAR_WORDS = _grammar_words()
@@ -55,29 +67,43 @@ def words(text: object) -> list[str]:
     return re.findall(r"[a-z]+|\d+", str(text or "").lower())
 
 
+def content_words(text: object) -> list[str]:
+    """The words that carry the command's meaning: no stopwords, and not the words of the
+    place a one-goto command names ("drive to the wizard tower": an unknown place is for the
+    world to refuse, with the reason, not a command the robot did not understand)."""
+    from asktoact.grounding.labels import parse_label
+
+    actions = parse_label(text).actions
+    place = set()
+    if len(actions) == 1 and actions[0].kind == "goto" and actions[0].target:
+        place = set(words(actions[0].target))
+    return [w for w in words(text) if w not in STOPWORDS and w not in place]
+
+
 @dataclass
 class RejectOption:
     """Refuse a command when few of its words are known or the top-1 probability is low."""
 
     vocabulary: frozenset = field(default_factory=frozenset, repr=False)
-    min_known: float = 0.0  # refuse when the known-word share is below this
-    min_top1: float = 0.0  # refuse when the top-1 probability is below this
+    max_known: float = -1.0  # refuse when the known-word share is at most this (-1: never)
+    min_top1: float = 0.0  # refuse a command with unknown words whose top-1 is below this
 
     def known_share(self, instruction: str) -> float:
-        """Share of the command's words in the training vocabulary or the grammar's own words
-        (numbers, units, directions) (1.0 for no words)."""
-        ws = words(instruction)
+        """Share of the command's content words (not :data:`STOPWORDS`, not the place a goto
+        names) in the training vocabulary or the grammar's own words (numbers, units,
+        directions, verbs); 1.0 for no such words."""
+        ws = content_words(instruction)
         known = sum(w in self.vocabulary or w in GRAMMAR_WORDS or w.isdigit() for w in ws)
         return 1.0 if not ws else known / len(ws)
 
     def why(self, probs, instruction: str) -> str | None:
         """The reason to refuse ``instruction`` (with the model's ``probs``), or None."""
         known = self.known_share(instruction)
-        if known < self.min_known:
-            return f"only {known:.0%} of its words are known (threshold {self.min_known:.0%})"
+        if known <= self.max_known:
+            return f"only {known:.0%} of its words are known (at most {self.max_known:.0%})"
         top1 = float(np.max(np.asarray(probs, dtype=np.float64)))
-        if top1 < self.min_top1:
-            return f"top-1 probability {top1:.2f} below {self.min_top1:.2f}"
+        if known < 1.0 and top1 < self.min_top1:
+            return f"unknown words and a top-1 probability {top1:.2f} below {self.min_top1:.2f}"
         return None
 
     def refuses(self, probs, instruction: str) -> bool:
@@ -100,9 +126,10 @@ class RejectOption:
         known = np.array([probe.known_share(t) for t in val_instructions])
         top1 = np.asarray(val_probs, dtype=np.float64).max(axis=1)
         budget = max_false_reject / 2
-        min_known = max(g for g in _GRID_KNOWN if np.mean(known < g) <= budget)
-        min_top1 = max(g for g in _GRID_TOP1 if np.mean(top1 < g) <= budget)
-        return cls(vocab, float(min_known), float(min_top1))
+        max_known = max(g for g in (-1.0, *_GRID_KNOWN) if np.mean(known <= g) <= budget)
+        unknown = known < 1.0
+        min_top1 = max(g for g in _GRID_TOP1 if np.mean(unknown & (top1 < g)) <= budget)
+        return cls(vocab, float(max_known), float(min_top1))
 
     def rate(self, probs: np.ndarray, instructions: Sequence[str]) -> float:
         """Share of ``instructions`` refused."""
@@ -114,14 +141,14 @@ class RejectOption:
 
     def to_dict(self) -> dict:
         """JSON form (``reject.json``)."""
-        return {"min_known": self.min_known, "min_top1": self.min_top1,
+        return {"max_known": self.max_known, "min_top1": self.min_top1,
                 "vocabulary": sorted(self.vocabulary)}  # fmt: skip
 
     @classmethod
     def from_dict(cls, obj: dict) -> RejectOption:
         """Read the JSON form back."""
         try:
-            return cls(frozenset(map(str, obj["vocabulary"])), float(obj["min_known"]),
+            return cls(frozenset(map(str, obj["vocabulary"])), float(obj["max_known"]),
                        float(obj["min_top1"]))  # fmt: skip
         except (KeyError, TypeError, ValueError) as exc:
             raise ArtifactError(f"malformed reject option: {exc}") from None
@@ -156,7 +183,7 @@ def reject_report(reject: RejectOption, model, val, test) -> dict:
     nonsense = nonsense_commands()
     probs = np.asarray(model.predict_proba(nonsense), dtype=np.float64)
     return {
-        "min_known": reject.min_known, "min_top1": reject.min_top1,
+        "max_known": reject.max_known, "min_top1": reject.min_top1,
         "vocabulary_words": len(reject.vocabulary),
         "validation_false_reject": reject.rate(val.probs, val.instructions),
         "test_false_reject": reject.rate(test.probs, test.instructions),

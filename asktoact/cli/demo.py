@@ -56,7 +56,8 @@ def run_demo(args) -> int:
     answers = KeyboardAnswers(read=read_line) if args.interactive else ScriptedAnswers()
     live.check_ports(args)
     cfg = live.session_config(args)
-    runner, _ = open_session(cfg, answers, live.recording_config(args, args.record), log=live.say)
+    runner, _ = open_session(cfg, answers, live.recording_config(args, args.record), log=live.say,
+                             person=True)  # fmt: skip
     web = live.start_web(args, runner)
     specs = terminal_commands() if args.interactive else _scripted(args)
     try:

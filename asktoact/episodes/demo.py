@@ -112,17 +112,20 @@ LIVE_MECHANISM = "fill"
 prune`` or ``rerun`` runs the paper's mechanisms instead."""
 
 
-def make_agent(policy_path: str | None, tau: float | None, mechanism: str | None):
+def make_agent(
+    policy_path: str | None, tau: float | None, mechanism: str | None, *, live: bool = False
+):
     """The AskToAct agent: from ``policy.json`` when given (``ask-to-act eval`` writes it),
-    else a margin threshold; ``tau`` / ``mechanism`` override either. The mechanism is
-    :data:`LIVE_MECHANISM` unless ``mechanism`` names another."""
+    else a margin threshold; ``tau`` / ``mechanism`` override either. With a person at the loop
+    (``live``) the mechanism is :data:`LIVE_MECHANISM` unless ``mechanism`` names another; a
+    scripted run keeps the policy's (prune without a policy)."""
     from asktoact.policy import AskToAct, ThresholdPolicy, load_agent
 
     if policy_path is not None:
         agent = load_agent(policy_path)
     else:
-        agent = AskToAct(policy=ThresholdPolicy(), mechanism=LIVE_MECHANISM)  # the defaults
-    mechanism = mechanism or LIVE_MECHANISM
+        agent = AskToAct(policy=ThresholdPolicy())  # the defaults
+    mechanism = mechanism or (LIVE_MECHANISM if live else None)
     # Overrides build new objects with dataclasses.replace, so their
     # __post_init__ validation runs again instead of being bypassed by attribute assignment.
     try:

@@ -1,0 +1,77 @@
+"""The transcript suite: person-style exchanges through the demo's own live loop.
+
+``transcripts.toml`` holds the exchanges (command, the answer a person gives, what must hold);
+each runs through :func:`asktoact.episodes.session.open_session` with ``person=True`` (the demo's
+model, the fill mechanism, the reject option) and :class:`ScriptedAnswers`, from the demo's start.
+The pass count is printed; every exchange must pass.
+"""
+
+from __future__ import annotations
+
+import os
+import tomllib
+from pathlib import Path
+
+import pytest
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from asktoact.episodes.demo import DEMO_START  # noqa: E402
+from asktoact.episodes.runner import EpisodeSpec, RunnerConfig, ScriptedAnswers  # noqa: E402
+from asktoact.episodes.session import SessionConfig, open_session  # noqa: E402
+
+TRANSCRIPTS = Path(__file__).with_name("transcripts.toml")
+
+
+def load_exchanges() -> list[dict]:
+    """The committed exchanges."""
+    return tomllib.loads(TRANSCRIPTS.read_text(encoding="utf-8"))["exchange"]
+
+
+def check(ex: dict, record) -> list[str]:
+    """What an exchange expected that the episode record does not show."""
+    problems = []
+    question = record.question or {}
+    if "ask" in ex:
+        asked = question.get("slot") if record.asked else "none"
+        if asked != ex["ask"]:
+            problems.append(f"asked {asked!r}, expected {ex['ask']!r}")
+    if "question_has" in ex and ex["question_has"] not in (question.get("text") or ""):
+        problems.append(f"question {question.get('text')!r} lacks {ex['question_has']!r}")
+    if "final" in ex and record.final_label != ex["final"]:
+        problems.append(f"final {record.final_label!r}, expected {ex['final']!r}")
+    if "status" in ex and record.status != ex["status"]:
+        problems.append(f"status {record.status!r}, expected {ex['status']!r}")
+    said = " ".join(record.said)
+    if "said_has" in ex and ex["said_has"] not in said:
+        problems.append(f"robot said {said!r}, lacks {ex['said_has']!r}")
+    return problems
+
+
+def test_exchanges_are_many_and_cover_every_class():
+    exchanges = load_exchanges()
+    assert len(exchanges) >= 40
+    classes = {ex["class"] for ex in exchanges}
+    assert {"answer-honoured", "stated-slot", "answer-reading", "answer-unusable", "cancel",
+            "reject", "question-wording", "place"} <= classes  # fmt: skip
+
+
+@pytest.mark.slow
+def test_transcripts_pass_through_the_demo_runner(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("ASKTOACT_CACHE", os.environ.get("ASKTOACT_CACHE", str(tmp_path)))
+    runner, _ = open_session(SessionConfig(size="64x48"), ScriptedAnswers(), None,
+                             log=lambda m: None, person=True)  # fmt: skip
+    runner.config = RunnerConfig(use_frames=False, record_frames=False)  # text model: no frames
+    failures, exchanges = [], load_exchanges()
+    for i, ex in enumerate(exchanges):
+        spec = EpisodeSpec(ex["command"], answer=ex.get("answer"), start=DEMO_START, id=str(i))
+        record = runner.run(spec)
+        problems = check(ex, record)
+        if problems:
+            failures.append(f"{ex['command']!r} / {ex.get('answer')!r}: {'; '.join(problems)}\n"
+                            f"    {record.line()}")  # fmt: skip
+    with capsys.disabled():
+        print(f"\ntranscripts: {len(exchanges) - len(failures)} / {len(exchanges)} pass")
+        for line in failures:
+            print("  FAIL " + line)
+    assert not failures
