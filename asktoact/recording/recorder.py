@@ -81,6 +81,10 @@ from asktoact.recording.rows import candidates_markdown, index_row  # noqa: E402
 
 STATUS_LEVEL = {"ok": "INFO", "blocked": "WARN", "timeout": "WARN", "unresolved": "WARN",
                 "cancelled": "WARN", "rejected": "WARN", "unsupported": "ERROR"}  # fmt: skip
+RECORD_VALUES = ("id", "instruction", "final_label", "gold_label", "correct", "asked", "status",
+                 "margin", "tau")  # fmt: skip
+"""Record fields also logged as named values (the rest is in ``json``: each value costs a call's
+worth of conversion, and every field is in the JSON anyway)."""
 FRUSTUM_COLOR = {CAMERA_COMMAND: (60, 170, 255, 255), CAMERA_AFTER: (255, 200, 0, 255)}
 
 
@@ -387,10 +391,8 @@ class Recorder:
             s.log(DIALOGUE, rr.TextLog(text, level=level))
         s.log(EPISODES, rr.DynamicArchetype(INDEX_ARCHETYPE, components=rows.index_row(rec)))
         self._log_progress(rec)
-        values = {k: v for k, v in rec.items() if isinstance(v, (str, bool, int, float))}
-        values = {k: float(v) if isinstance(v, int) and not isinstance(v, bool) else v
-                  for k, v in values.items()}  # fmt: skip
-        values["json"] = json.dumps(rec, default=str, ensure_ascii=False)
+        values = {k: rec[k] for k in RECORD_VALUES if isinstance(rec.get(k), (str, bool, float))}
+        values["json"] = json.dumps(rec, default=str, ensure_ascii=False)  # the whole record
         s.log(EPISODE_RECORD, rr.AnyValues(**values))
         if rec.get("end_pose"):
             self._last_pose = dict(rec["end_pose"])
