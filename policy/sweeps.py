@@ -28,8 +28,8 @@ import numpy as np
 
 from asktoact.policy.ask import ask_helps, select_tau
 from asktoact.policy.bootstrap import (
+    BOOTSTRAP_SEED,
     DEFAULT_RESAMPLES,
-    DEFAULT_SEED,
     Interval,
     bootstrap_means,
     group_index,
@@ -136,7 +136,7 @@ SUMMARY_KEYS = ("auc", *(f"acc_at_{r}" for r in QE_POINTS), "selected_accuracy")
 
 def compare_sweeps(sweeps: dict[str, Sweep], selected: dict[str, int], baseline: str,
                    groups: Sequence, *, resamples: int = DEFAULT_RESAMPLES,
-                   seed: int = DEFAULT_SEED) -> dict:  # fmt: skip
+                   seed: int = BOOTSTRAP_SEED) -> dict:  # fmt: skip
     """Per policy: AUC, accuracy at QE_POINTS and at its selected point, each with a bootstrap
     interval, and the paired interval of its difference to ``baseline`` (same resamples)."""
     names = list(sweeps)
