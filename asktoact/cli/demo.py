@@ -69,7 +69,7 @@ def run_demo(args) -> int:
     print(f"{len(results)} episodes: {len(results) - asked} acted at once, {asked} asked first; "
           f"{time.perf_counter() - t0:.1f} s")  # fmt: skip
     live.finish(runner, args.record, web)
-    if args.screenshot and args.record:
+    if args.screenshot and args.record and results:  # no episode: no file to picture
         from asktoact.recording.recorder import TIMELINE_SIM
         from asktoact.recording.viewer import screenshot_recording
 

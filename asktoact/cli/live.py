@@ -124,9 +124,10 @@ def finish(runner, path: str | None, web=None) -> None:
     if runner.recorder is None:
         return
     runner.recorder.close()
-    if path:
+    if path and getattr(runner.recorder, "saved", True):  # a run without episodes writes none
         size = Path(path).stat().st_size
-        say(f"recording: {path} ({size / 1024:.0f} KiB); view it with `rerun {path}`")
+        say(f"recording: {path} ({size / 1024:.0f} KiB); view it with "
+            f"`ask-to-act view {path}` (or `--list`, `--screenshot`, `--video`)")  # fmt: skip
     if web is not None:
         say(f"serving {web.url} until Ctrl-C")
         try:
