@@ -108,3 +108,21 @@ def test_a_recording_without_episodes_is_a_clear_error(tmp_path, capsys):
     assert "holds no episodes" in capsys.readouterr().err
     assert main(["view", str(tmp_path / "missing.rrd"), "--list"]) == 2
     assert "recording not found" in capsys.readouterr().err
+
+
+def test_demo_without_episodes_keeps_the_old_recording(tmp_path, capsys, monkeypatch):
+    import io
+
+    from asktoact.grounding.models import make_model
+
+    rows = [{"id": str(i), "instruction": t, "label": lab, "file_name": "x.jpg"}
+            for i, (t, lab) in enumerate([("turn left", "turn left 90 degrees"),
+                                          ("take a photo", "send image")] * 4)]  # fmt: skip
+    make_model("tfidf", {"char_ngrams": (0, 0), "max_iter": 100}).fit(rows).save(tmp_path / "m")
+    old = tmp_path / "demo.rrd"
+    old.write_bytes(b"yesterday's recording")
+    monkeypatch.setattr("sys.stdin", io.StringIO("quit\n"))
+    rc = main(["demo", "--interactive", "--model", str(tmp_path / "m"), "--record", str(old),
+               "--size", "64x48"])  # fmt: skip
+    assert rc == 0 and old.read_bytes() == b"yesterday's recording"
+    assert "no episode was recorded" in capsys.readouterr().err
