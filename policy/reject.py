@@ -192,3 +192,14 @@ def reject_report(reject: RejectOption, model, val, test) -> dict:
         "nonsense_accepted": [t for p, t in zip(probs, nonsense, strict=True)
                               if not reject.refuses(p, t)],
     }  # fmt: skip
+
+
+def fit_and_report(model, train_rows, val, test) -> tuple[RejectOption, dict]:
+    """The reject option fitted on validation (training rows give the vocabulary) and its report
+    (``ask-to-act eval`` writes both); an image-reading model gets no nonsense rate (nonsense
+    has no frame)."""
+    reject = RejectOption.fit((r["instruction"] for r in train_rows), val.instructions, val.probs)
+    if getattr(getattr(model, "model", model), "uses_images", False):
+        return reject, {"max_known": reject.max_known, "min_top1": reject.min_top1,
+                        "test_false_reject": reject.rate(test.probs, test.instructions)}  # fmt: skip
+    return reject, reject_report(reject, model, val, test)

@@ -66,8 +66,10 @@ def run_demo(args) -> int:
         live.close(runner, web)
         raise
     asked = sum(r.asked for r in results)
-    print(f"{len(results)} episodes: {len(results) - asked} acted at once, {asked} asked first; "
-          f"{time.perf_counter() - t0:.1f} s")  # fmt: skip
+    refused = sum(r.status == "rejected" for r in results)
+    cancelled = sum(r.status == "cancelled" for r in results)
+    print(f"{len(results)} episodes: {len(results) - asked - refused} acted at once, {asked} asked "
+          f"first ({cancelled} cancelled), {refused} refused; {time.perf_counter() - t0:.1f} s")  # fmt: skip
     live.finish(runner, args.record, web)
     if args.screenshot and args.record and results:  # no episode: no file to picture
         from asktoact.recording.recorder import TIMELINE_SIM

@@ -34,11 +34,22 @@ DEMO_EPISODES: tuple[EpisodeSpec, ...] = (
     EpisodeSpec("move forward a bit", "move forward 2 meters", _PERSON, id="ask-distance"),
     EpisodeSpec("turn a little", "turn left 45 degrees", _PERSON, id="ask-direction"),
     EpisodeSpec("turn around", "turn 180 degrees", _PERSON, id="act-turn"),
+    EpisodeSpec(
+        "go back",
+        "move back 2 feet",
+        {**_PERSON, "distance": "two feet"},
+        id="ask-answer-outside-candidates",
+    ),
+    EpisodeSpec("asdf qwerty blorp", None, _PERSON, id="refuse-nonsense"),
+    EpisodeSpec("turn a bit", None, "never mind", id="ask-cancelled"),
     EpisodeSpec("head to the kitchen", "move into kitchen", _PERSON, id="ask-traversal"),
+    EpisodeSpec("move into the dragon room", None, _PERSON, id="unknown-place"),
     EpisodeSpec("can you turn to face south please", "turn to face south", _PERSON, id="act-face"),
 )
 """A short scripted run that acts on clear commands and asks on vague ones; the answers are a
-person's words, read through the grammar."""
+person's words, read through the grammar. "go back" / "two feet" is honoured though no candidate
+has 2 feet (the fill mechanism), the nonsense is refused, "never mind" cancels (nothing moves),
+and a room the house does not have ends ``unresolved`` with the reason."""
 
 
 # ---------------------------------------------------------------- the cached model

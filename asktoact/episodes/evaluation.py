@@ -39,6 +39,7 @@ from asktoact.policy.metrics import ambiguity_at_k, detection_scores, summarize
 from asktoact.policy.operating import edge_flag, operating_points, outcome_strings
 from asktoact.policy.oracle import NoisyOracle, slot_values
 from asktoact.policy.questions import PAPER, PROTOCOLS
+from asktoact.policy.reject import fit_and_report
 from asktoact.policy.report import write_fig2, write_tables
 from asktoact.policy.signals import feature_matrix
 
@@ -352,6 +353,7 @@ def evaluate(cfg: EvalConfig, out_dir: str | Path, *, log=print) -> dict:
         f"scoring {len(splits['validation'])} validation and {len(splits[cfg.split])} {cfg.split} rows"
     )
     val, test = score_rows(model, splits["validation"]), score_rows(model, splits[cfg.split])
+    reject, reject_metrics = fit_and_report(model, splits["train"], val, test)  # raw softmax
     typer = _typer(cfg, val, classes, info)
     probe = AskToAct(policy=ThresholdPolicy(tau=0.0), typer=typer, mechanism=cfg.mechanism, k=cfg.k)
     answer, source = make_answerer(cfg, classes), answer_source(cfg)
@@ -381,8 +383,10 @@ def evaluate(cfg: EvalConfig, out_dir: str | Path, *, log=print) -> dict:
         "sweep": points, "question_map_source": typer.source,
         "question_map_pairs": len(typer.pair_types),
         "code_version": _code_version(), "notes": _notes(cfg, info, typer),
+        "reject": reject_metrics,
     })  # fmt: skip
     write_episodes(out / EPISODES_FILE, episodes)
+    reject.save(out)  # reject.json: the live loop's reject option, beside policy.json
     write_json(out / METRICS_FILE, metrics)
     save_policy(out, replace(agent, calibration=calib),
                 {"model": str(cfg.model), "lambda": cfg.lam, "selected": best})  # fmt: skip

@@ -94,6 +94,8 @@ class EpisodeRecord:
         """One printed line: command -> asked? question / answer -> action -> status."""
         if self.status == "rejected":
             ask = "reject (not understood)"
+        elif not self.asked and self.said:  # the command itself settled it (an unknown place)
+            ask = "act as said"
         elif self.asked and self.question:
             said = self.answer_text if self.answer_text else "(no answer)"
             read = ", ".join(self.answer_slots.values()) if self.answer_slots else self.answer_value
