@@ -37,6 +37,9 @@ class DefaultsHelpFormatter(argparse.HelpFormatter):
     def _get_help_string(self, action: argparse.Action) -> str:
         text = action.help or ""
         default = action.default
+        ref = getattr(action, "config_field", None)
+        if ref is not None and "default" not in text.lower():  # read only when help is shown
+            return f"{text} (default: {_shown(field_default(*ref))})".replace("%", "%%").strip()
         if "default" in text.lower() or _unshown(default):
             return text
         if isinstance(default, (list, tuple)) and not default:
@@ -99,7 +102,7 @@ def add_config_options(
         f = fields[name]
         default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
         flag = (flags or {}).get(name, "--" + name.replace("_", "-"))
-        shown = f"{text} (default: {default if default not in ('', None) else 'none'})"
+        shown = f"{text} (default: {_shown(default)})"
         kw: dict[str, Any] = {"dest": name, "help": shown.replace("%", "%%")}
         if isinstance(default, bool):
             kw["action"] = "store_true" if not default else argparse.BooleanOptionalAction
@@ -115,6 +118,43 @@ def add_config_options(
         if isinstance(default, bool) and not keep_unset:
             kw["default"] = default
         parser.add_argument(flag, **kw)
+
+
+def field_default(cls: type | str, name: str) -> Any:
+    """The default of field ``name`` of a dataclass (or of ``"module:Class"``, imported now)."""
+    if isinstance(cls, str):
+        import importlib
+
+        module, _, attr = cls.partition(":")
+        cls = getattr(importlib.import_module(module), attr)
+    f = {f.name: f for f in dataclasses.fields(cls)}[name]
+    return f.default if f.default is not dataclasses.MISSING else f.default_factory()
+
+
+def _shown(value: Any) -> str:
+    return "none" if value in ("", None) else str(value)
+
+
+def add_lazy_config_options(
+    parser: argparse.ArgumentParser | argparse._ArgumentGroup,
+    cls_path: str,
+    names: Mapping[str, tuple[str, Callable[[str], Any] | type]],
+    *,
+    flags: Mapping[str, str] | None = None,
+) -> None:
+    """Options for fields of a config dataclass whose module is slow to import (it pulls in
+    sklearn or torch): ``names`` maps field -> (help, type; ``bool`` for a flag). Nothing is
+    imported to parse; the parsed value is None unless given (so the dataclass default applies),
+    and ``--help`` imports ``cls_path`` ("module:Class") to show each field's default."""
+    for name, (text, cast) in names.items():
+        flag = (flags or {}).get(name, "--" + name.replace("_", "-"))
+        kw: dict[str, Any] = {"dest": name, "default": None, "help": text}
+        if cast is bool:
+            kw["action"] = "store_true"
+        else:
+            kw["type"] = cast
+        action = parser.add_argument(flag, **kw)
+        action.config_field = (cls_path, name)
 
 
 def config_kwargs(args: argparse.Namespace, names) -> dict[str, Any]:

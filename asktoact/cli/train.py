@@ -17,6 +17,10 @@ from asktoact.cli.args import (
     seed_int,
     unit_float,
 )
+from asktoact.cli.options import add_lazy_config_options
+from asktoact.grounding.models import MODELS
+from asktoact.grounding.models.training import AUG_SLOTS
+from asktoact.grounding.schema import DEFAULT_SEED
 
 # CLI flag (argparse dest) -> transformer config field; only flags given are passed on.
 TRANSFORMER_FLAGS = {
@@ -33,12 +37,35 @@ TRANSFORMER_FLAGS = {
     "max_length": "max_length",
     "fit_max_length": "fit_max_length",
     "pad_to_max_length": "pad_to_max_length",
-    "bucket": "length_bucketing",
+    "length_bucketing": "length_bucketing",
     "threads": "threads",
     "freeze_encoder": "freeze_encoder",
     "label_smoothing": "label_smoothing",
 }
 TFIDF_FLAGS = {"C": "C", "seed": "seed"}
+TFIDF_CONFIG = "asktoact.grounding.models.tfidf:TfidfConfig"
+TRANSFORMER_CONFIG = "asktoact.grounding.models.transformer:TransformerConfig"
+TFIDF_IMAGE_CONFIG = "asktoact.grounding.models.tfidf_image:TfidfImageConfig"
+FUSION_CONFIG = "asktoact.grounding.models.fusion:FusionConfig"
+# field -> (help, type): defaults are the config dataclass's, shown by --help
+TRANSFORMER_OPTIONS = {
+    "text_model": ("model id or folder; none: the bundled all-MiniLM-L6-v2", str),
+    "epochs": ("training epochs", positive_int),
+    "lr": ("AdamW learning rate", positive_float),
+    "head_lr": ("the new head's learning rate; none: --lr", positive_float),
+    "batch_size": ("training batch size", positive_int),
+    "eval_batch_size": ("evaluation batch size", positive_int),
+    "grad_accum": ("gradient accumulation steps", positive_int),
+    "weight_decay": ("AdamW weight decay", nonneg_float),
+    "warmup_ratio": ("linear warm-up share of the steps", unit_float),
+    "max_length": ("tokens per input, longer ones are cut", positive_int),
+    "fit_max_length": ("cut max length to the longest training input", bool),
+    "pad_to_max_length": ("pad every batch to max length (off: dynamic padding)", bool),
+    "length_bucketing": ("length-bucketed training batches", bool),
+    "threads": ("torch threads, 0 = torch's own choice", nonneg_int),
+    "freeze_encoder": ("train only the classification head on cached encoder features", bool),
+    "label_smoothing": ("cross-entropy label smoothing", unit_float),
+}
 # multimodal kinds (issue 13): the image/context flags, plus the text flags each kind shares
 IMAGE_FLAGS = {"image_encoder": "image_encoder", "frames": "frames", "context": "context",
                "image_weight": "image_weight", "context_weight": "context_weight"}  # fmt: skip
@@ -58,43 +85,21 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _register_train(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("train", help="train a text action classifier and write metrics.json")
-    p.add_argument("--model", choices=("tfidf", "transformer", "tfidf_image", "fusion"),
-                   default="tfidf")  # fmt: skip
+    p.add_argument("--model", choices=tuple(MODELS), default="tfidf", help="the model kind")
     p.add_argument("--data", default="embedded", help="a dataset folder, or 'embedded'")
     p.add_argument("--out", required=True, metavar="DIR", help="model folder to write")
     p.add_argument("--clar-aug", type=unit_float, default=0.55, help="augmentation prob. (0 = off)")
-    p.add_argument("--protocol", choices=("paper", "open-target"), default="paper",
+    p.add_argument("--protocol", choices=tuple(AUG_SLOTS), default="paper",
                    help="slots augmentation appends: paper = the paper's six question types' "
                    "(default), open-target = also target (our extension)")  # fmt: skip
-    p.add_argument("--seed", type=seed_int, default=42)
+    p.add_argument("--seed", type=seed_int, default=DEFAULT_SEED,
+                   help="seed of the splits (embedded), augmentation and the fit")  # fmt: skip
     p.add_argument("--limit", type=nonneg_int, default=0, help="use only the first N training rows")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--C", type=positive_float, default=None, help="tfidf: inverse regularisation")
-    t = p.add_argument_group("transformer (defaults: the paper's recipe)")
-    t.add_argument("--text-model", default=None, help="model id or folder (default: MiniLM)")
-    t.add_argument("--epochs", type=positive_int, default=None, help="default 8")
-    t.add_argument("--lr", type=positive_float, default=None, help="default 1e-5")
-    t.add_argument(
-        "--head-lr", type=positive_float, default=None, help="new head's lr (default: --lr)"
-    )
-    t.add_argument("--batch-size", type=positive_int, default=None, help="default 8")
-    t.add_argument("--eval-batch-size", type=positive_int, default=None, help="default 16")
-    t.add_argument("--grad-accum", type=positive_int, default=None, help="default 2")
-    t.add_argument("--weight-decay", type=nonneg_float, default=None, help="default 0.01")
-    t.add_argument("--warmup-ratio", type=unit_float, default=None, help="default 0.06")
-    t.add_argument("--max-length", type=positive_int, default=None, help="default 256")
-    t.add_argument("--fit-max-length", action="store_true", default=None,
-                   help="cut max length to the longest training input")  # fmt: skip
-    t.add_argument("--pad-to-max-length", action="store_true", default=None,
-                   help="pad every batch to max length (default: dynamic padding)")  # fmt: skip
-    t.add_argument("--bucket", action="store_true", default=None,
-                   help="length-bucketed training batches")  # fmt: skip
-    t.add_argument(
-        "--threads", type=nonneg_int, default=None, help="torch threads (0 = torch default)"
-    )
-    t.add_argument("--freeze-encoder", action="store_true", default=None,
-                   help="train only the classification head on cached encoder features")  # fmt: skip
-    t.add_argument("--label-smoothing", type=unit_float, default=None, help="default 0.0")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or notes on stderr")
+    add_lazy_config_options(p, TFIDF_CONFIG, {"C": ("tfidf: inverse L2 strength", positive_float)})
+    t = p.add_argument_group("transformer (defaults: the paper's recipe, TransformerConfig)")
+    add_lazy_config_options(t, TRANSFORMER_CONFIG, TRANSFORMER_OPTIONS,
+                            flags={"length_bucketing": "--bucket"})  # fmt: skip
     _register_multimodal(p)
     p.set_defaults(func=_train)
 
@@ -106,12 +111,16 @@ def _register_multimodal(p: argparse.ArgumentParser) -> None:
                    "or a CLIP vision model id/folder")  # fmt: skip
     m.add_argument("--frames", default=None, metavar="DIR",
                    help="frames folder of `ask-to-act data frames` (default $ASKTOACT_FRAMES)")  # fmt: skip
-    m.add_argument("--context", action="store_true", default=None,
-                   help="tfidf_image: add the dialogue context (previous instruction, last label)")  # fmt: skip
-    m.add_argument("--image-weight", type=nonneg_float, default=None, help="default 1.0")
-    m.add_argument("--context-weight", type=nonneg_float, default=None, help="default 0.5")
-    m.add_argument("--freeze-text", action="store_true", default=None,
-                   help="fusion: freeze the text encoder too (CPU variant; only the head trains)")  # fmt: skip
+    add_lazy_config_options(m, TFIDF_IMAGE_CONFIG, {
+        "context": ("tfidf_image: add the dialogue context (previous instruction, last label)",
+                    bool),
+        "image_weight": ("tfidf_image: norm of the image block", nonneg_float),
+        "context_weight": ("tfidf_image: scale of each context block", nonneg_float),
+    })  # fmt: skip
+    add_lazy_config_options(m, FUSION_CONFIG, {
+        "freeze_text": ("fusion: freeze the text encoder too (CPU variant; only the head trains)",
+                        bool),
+    })  # fmt: skip
 
 
 def _config(args: argparse.Namespace) -> dict:
