@@ -146,10 +146,17 @@ def mount_in_world(pose: dict, mount: CameraMount):
     return translation, quat_multiply(yaw_quat_xyzw(math.degrees(yaw)), mount.quat_xyzw)
 
 
-def frame_is_blank(frame: np.ndarray, threshold: float = 6.0) -> bool:
-    """True for a nearly uniform frame (the camera pressed against a wall)."""
-    sample = np.asarray(frame)[::4, ::4, :3]  # a 1/16 sample is enough, and cheap
-    return float(sample.astype(np.float32).mean(axis=-1).std()) < threshold
+def frame_is_blank(frame: np.ndarray, edge_share: float = 0.015) -> bool:
+    """True for a frame with almost no structure: the camera faces a wall, and the frame is
+    one or two flat areas (wall and floor). Measured as the share of neighbouring pixels that
+    differ by more than 6 grey levels, on a 1/16 sample (cheap): a wall ahead scores about 0.01,
+    a room or a hallway in view 0.02 and more (the demo's frames, 320x240)."""
+    grey = np.asarray(frame)[::4, ::4, :3].astype(np.float32).mean(axis=-1)
+    if grey.shape[0] < 2 or grey.shape[1] < 2:
+        return False
+    across = float((np.abs(np.diff(grey, axis=1)) > 6).mean())
+    down = float((np.abs(np.diff(grey, axis=0)) > 6).mean())
+    return (across + down) / 2 < edge_share
 
 
 _DEFAULT_MOUNTS = {  # scenes/jackal.xml's cameras, for recordings made without a model

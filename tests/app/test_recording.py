@@ -199,3 +199,16 @@ def test_verdict_lines_say_what_the_robot_said_and_its_own_status():
     assert verdict_lines(rec) == [("robot says: OK, I will stop.", "INFO"),
                                   ("[4] status: cancelled", "WARN"),
                                   ("grounding: tfidf (text); image: none", "DEBUG")]  # fmt: skip
+
+
+def test_a_wall_ahead_is_a_blank_frame():
+    from asktoact.recording.scene import frame_is_blank
+
+    wall = np.zeros((240, 320, 3), np.uint8)
+    wall[:150], wall[150:] = (230, 220, 180), (120, 120, 120)  # a wall above the floor
+    assert frame_is_blank(wall)
+    room = wall.copy()
+    for x in range(0, 320, 40):  # doorways, furniture: edges all over
+        room[60:200, x : x + 12] = (40, 40, 200)
+        room[100:120, x + 20 : x + 30] = (250, 250, 250)
+    assert not frame_is_blank(room)
