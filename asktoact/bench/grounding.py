@@ -2,7 +2,9 @@
 
 ``ask-to-act bench grounding [--data DIR] [--models tfidf,transformer]`` trains each model on the
 training split (or loads saved folders with ``--load``) in its own fresh process, so each peak
-RSS is that model's own, and prints one table. ``--speed-study`` times transformer training
+RSS is that model's own, and prints one table: training time beside the validation and test
+accuracy it bought. ``--tfidf-solvers fast,sklearn`` trains the TF-IDF model with each solver
+in the same run (the machine may be shared: compare ratios; the 1-minute load is printed). ``--speed-study`` times transformer training
 steps under each CPU option (fixed vs fitted max length, dynamic padding, length bucketing,
 threads, frozen encoder) and prints the estimated seconds per epoch of each.
 """
@@ -13,6 +15,7 @@ import argparse
 import json
 import math
 import multiprocessing as mp
+import os
 import resource
 import statistics
 import sys
@@ -37,6 +40,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--limit", type=nonneg_int, default=0, help="first N training rows (0 = all)"
     )
     parser.add_argument("--clar-aug", type=unit_float, default=0.55)
+    parser.add_argument("--tfidf-solvers", default="fast",
+                        help="tfidf: comma-separated solvers to train, e.g. fast,sklearn")  # fmt: skip
     parser.add_argument("--repeats", type=positive_int, default=50, help="latency repetitions")
     parser.add_argument("--threads", type=nonneg_int, default=0, help="torch threads (0 = default)")
     parser.add_argument("--speed-study", action="store_true",
@@ -101,15 +106,32 @@ def _bench_one(job: dict) -> dict:
             config = {"epochs": job["epochs"], "progress": False, "text_model": job["text_model"]}
         if job["kind"] in ("tfidf_image", "fusion"):  # multimodal (issue 13)
             config.update(image_encoder=job["image_encoder"], frames=job["frames"])
+        if job.get("solver"):
+            config = {"solver": job["solver"]}
+            result["model"] = f"tfidf ({job['solver']})"
         clf = make_model(job["kind"], config or None)
         rows = observe_splits(clf, {"train": rows}, predicted=False)["train"]
         result["train_rows"] = len(rows)
+        result["load_1min"] = round(os.getloadavg()[0], 2)  # the machine is shared: say how busy
         result["train_seconds"] = round(fit_timed(clf, rows, None), 2)
+        if getattr(clf, "n_iter_", None):
+            result["iterations"] = clf.n_iter_
+        result.update(_accuracy(clf, splits))
     result.update(_latency_and_throughput(clf, texts, job["repeats"]))
     held = observe_splits(clf, {"validation": (splits["validation"] or splits["train"])[:256]})
     result.update(multimodal_latency(clf, held["validation"], job["repeats"]))
     result["peak_rss_mib"] = round(_peak_mib(), 1)
     return result
+
+
+def _accuracy(clf, splits: dict) -> dict:
+    """Validation and test accuracy: what the training time bought (text models only)."""
+    from asktoact.grounding.models.training import score_splits
+
+    if getattr(clf, "uses_images", False):
+        return {}  # multimodal models need each row's observation: `ask-to-act train` scores them
+    scores = score_splits(clf, splits)
+    return {k: round(scores[k], 4) for k in ("val_accuracy", "test_accuracy") if k in scores}
 
 
 def _in_fresh_process(fn, job: dict) -> dict:
@@ -159,7 +181,10 @@ def run(args: argparse.Namespace) -> int:
         unknown = [k for k in kinds if k not in ("tfidf", "transformer", "tfidf_image", "fusion")]
         if unknown or not kinds:
             raise AskToActError(f"unknown model kinds: {', '.join(unknown) or '(none)'}")
-        jobs = [dict(base, kind=k) for k in kinds]
+        solvers = [s.strip() for s in args.tfidf_solvers.split(",") if s.strip()]
+        jobs = [
+            dict(base, kind=k, solver=s) for k in kinds for s in (solvers if k == "tfidf" else [""])
+        ]
     results = []
     for job in jobs:
         print(f"benchmarking {job.get('load') or job['kind']} ...", file=sys.stderr, flush=True)

@@ -103,6 +103,8 @@ class TfidfClassifier(TextClassifier):
         self._coef = np.zeros((0, 0))
         self._intercept = np.zeros(0)
         self._coef_t: np.ndarray | None = None
+        self.n_iter_ = 0  # L-BFGS iterations of the last fit
+        self.n_iter_ = 0  # L-BFGS iterations of the last fit
 
     def _features(self, texts: Sequence[str]):
         return sp.hstack([v.transform(list(texts)) for v in self._vectorizers]).tocsr()
@@ -118,7 +120,7 @@ class TfidfClassifier(TextClassifier):
         ]
         if cfg.solver == "fast":
             unique, y_unique, counts = collapse_rows(texts, y)
-            self._coef, self._intercept, _ = fit_softmax(
+            self._coef, self._intercept, self.n_iter_ = fit_softmax(
                 self._features(unique), y_unique, len(self.classes_), C=cfg.C,
                 max_iter=cfg.max_iter, weights=counts, tol=cfg.tol, threads=cfg.threads,
             )  # fmt: skip
@@ -126,6 +128,8 @@ class TfidfClassifier(TextClassifier):
             return self
         lr = LogisticRegression(C=cfg.C, max_iter=cfg.max_iter, tol=cfg.tol, random_state=cfg.seed)
         lr.fit(self._features(texts), y)
+        self.n_iter_ = int(lr.n_iter_[0])
+        self.n_iter_ = int(lr.n_iter_[0])
         coef = np.zeros((len(self.classes_), lr.coef_.shape[1]))
         intercept = np.full(len(self.classes_), -1e9)
         if len(lr.classes_) == 2 and lr.coef_.shape[0] == 1:  # binary: sklearn keeps one row
