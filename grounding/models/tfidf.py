@@ -104,7 +104,6 @@ class TfidfClassifier(TextClassifier):
         self._intercept = np.zeros(0)
         self._coef_t: np.ndarray | None = None
         self.n_iter_ = 0  # L-BFGS iterations of the last fit
-        self.n_iter_ = 0  # L-BFGS iterations of the last fit
 
     def _features(self, texts: Sequence[str]):
         return sp.hstack([v.transform(list(texts)) for v in self._vectorizers]).tocsr()
@@ -128,7 +127,6 @@ class TfidfClassifier(TextClassifier):
             return self
         lr = LogisticRegression(C=cfg.C, max_iter=cfg.max_iter, tol=cfg.tol, random_state=cfg.seed)
         lr.fit(self._features(texts), y)
-        self.n_iter_ = int(lr.n_iter_[0])
         self.n_iter_ = int(lr.n_iter_[0])
         coef = np.zeros((len(self.classes_), lr.coef_.shape[1]))
         intercept = np.full(len(self.classes_), -1e9)
