@@ -1,4 +1,5 @@
-"""The small base every layer may import: user-facing errors and atomic JSON / JSON-lines I/O.
+"""The small base every layer may import: user-facing errors, atomic JSON / JSON-lines I/O and
+the project's one cache folder.
 
 Nothing else lives here, so importing it costs nothing and creates no cycle.
 """
@@ -10,6 +11,15 @@ import os
 import tempfile
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
+
+CACHE_ENV = "ASKTOACT_CACHE"
+"""The environment variable naming the cache folder (the demo model, image embeddings)."""
+
+
+def cache_root() -> Path:
+    """``$ASKTOACT_CACHE`` or ``~/.cache/ask-to-act``: the one cache folder of the project."""
+    env = os.environ.get(CACHE_ENV)
+    return Path(env).expanduser() if env else Path.home() / ".cache" / "ask-to-act"
 
 
 class AskToActError(Exception):

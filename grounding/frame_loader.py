@@ -8,7 +8,7 @@ neither gets ``path`` None (the classifier then sees a "no image" indicator, nev
 image).
 
 :func:`embed_frames` computes embeddings once per (encoder fingerprint, image set) and keeps
-them in ``$ASKTOACT_CACHE/image-embeddings`` (default ``~/.cache/asktoact``): the image set key
+them in ``$ASKTOACT_CACHE/image-embeddings`` (default ``~/.cache/ask-to-act``): the image set key
 hashes every path with its size and modification time, so a re-rendered or changed frame, a
 different set of frames, or another encoder each get a new cache entry. This module does not
 import MuJoCo.
@@ -24,13 +24,12 @@ from pathlib import Path
 
 import numpy as np
 
-from asktoact.base import ArtifactError, write_json
+from asktoact.base import CACHE_ENV, ArtifactError, cache_root, write_json  # noqa: F401 (CACHE_ENV re-exported)
 from asktoact.grounding.frames import command_frame, read_index
 from asktoact.grounding.images import ImageEncoder, read_image
 from asktoact.grounding.scout import SCOUT_ROOT_ENV
 
 FRAMES_ENV = "ASKTOACT_FRAMES"
-CACHE_ENV = "ASKTOACT_CACHE"
 
 
 class FrameSource:
@@ -85,8 +84,7 @@ def as_frame(item) -> dict:
 
 def cache_dir() -> Path:
     """Where embeddings are cached."""
-    root = os.environ.get(CACHE_ENV) or Path.home() / ".cache" / "asktoact"
-    return Path(root) / "image-embeddings"
+    return cache_root() / "image-embeddings"
 
 
 def image_set_key(paths: Sequence[str]) -> str:

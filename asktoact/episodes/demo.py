@@ -18,7 +18,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import replace
 from pathlib import Path
 
-from asktoact.base import AskToActError, safe_text
+from asktoact.base import AskToActError, cache_root, safe_text
 from asktoact.episodes.runner import EpisodeSpec
 
 DEMO_MODEL_CONFIG = {"word_ngrams": (1, 2), "char_ngrams": (0, 0), "min_df": 2, "max_iter": 300}
@@ -53,12 +53,6 @@ and a room the house does not have ends ``unresolved`` with the reason."""
 
 
 # ---------------------------------------------------------------- the cached model
-
-
-def cache_root() -> Path:
-    """``$ASKTOACT_CACHE`` or ``~/.cache/ask-to-act``."""
-    env = os.environ.get("ASKTOACT_CACHE")
-    return Path(env).expanduser() if env else Path.home() / ".cache" / "ask-to-act"
 
 
 def _cache_key(seed: int) -> str:

@@ -100,7 +100,8 @@ def test_sim_parses_no_english():
 
 def test_shared_constants_are_defined_once():
     for name in ("SCOUT_ROOT_ENV", "DEFAULT_SEED", "DEFAULT_TAU", "TOP_K", "RESET_SEED",
-                 "EPISODES_FILE"):  # fmt: skip
+                 "EPISODES_FILE",
+        "CACHE_ENV"):  # fmt: skip
         homes = [m for m, f in _modules().items()
                  if any(isinstance(n, ast.Assign) and any(getattr(t, "id", None) == name
                                                           for t in n.targets)
