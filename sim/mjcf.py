@@ -86,9 +86,13 @@ def _static_world(world: ET.Element, spec: WorldSpec) -> None:
     )  # fmt: skip
     ET.SubElement(world, "camera", name=C.OVERVIEW_CAMERA, **_overview_camera(spec))
     half = max(x1 - x0, y1 - y0)
+    # The third size is the plane's rendering grid spacing: at 0.1 m the 2*half-metre ground was
+    # drawn as (2*half/0.1)^2 quads (230,000 in the house), most of each frame's cost on a CPU.
+    # One cell per half-size draws 4 quads; the robot's cameras see the same pixels (the floors
+    # cover the ground inside the rooms), the overview's ground border shades a little flatter.
     ET.SubElement(
         world, "geom", name=C.GROUND_GEOM, type="plane", pos=_fmt(cx, cy, -0.011),
-        size=_fmt(half, half, 0.1), rgba="0.3 0.3 0.32 1", contype="0", conaffinity="0",
+        size=_fmt(half, half, half), rgba="0.3 0.3 0.32 1", contype="0", conaffinity="0",
     )  # fmt: skip
     static = {"contype": "0", "conaffinity": "1", "group": str(C.GROUP_WORLD)}
     for box in spec.boxes():
