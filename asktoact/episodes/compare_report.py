@@ -121,11 +121,13 @@ def write_plot(path: Path, runs: list[tuple[dict, dict]]) -> Path:
 
     fig, axes = plt.subplots(1, len(runs), figsize=(6.4 * len(runs), 5.0), dpi=120, squeeze=False)
     for ax, (result, policies) in zip(axes[0], runs, strict=True):
-        for name, res in policies.items():
+        colours = plt.get_cmap("tab20").colors  # more policies than the default 10 colours
+        for k, (name, res) in enumerate(policies.items()):
             qe, acc = res.test.qe(), res.test.accuracy()
             order = np.argsort(qe, kind="stable")
             style = ":" if name.startswith(("oracle", "random")) else "-"
-            (line,) = ax.plot(qe[order], acc[order], style, lw=1.2, label=name)
+            (line,) = ax.plot(qe[order], acc[order], style, lw=1.2, label=name,
+                              color=colours[(2 * k) % 20 + (2 * k) // 20])  # fmt: skip
             ax.plot([qe[res.selected]], [acc[res.selected]], "*", ms=11, color=line.get_color(),
                     mec="black")  # fmt: skip
         for q in QE_POINTS:
