@@ -9,6 +9,8 @@ from __future__ import annotations
 import argparse
 
 from asktoact.cli.args import check_output, nonneg_float, positive_int, seed_int
+from asktoact.cli.live import say
+from asktoact.grounding.schema import DEFAULT_SEED
 from asktoact.policy.ask import DEFAULT_LAMBDA
 from asktoact.policy.bootstrap import DEFAULT_RESAMPLES, MIN_RESAMPLES
 from asktoact.policy.conformal import EMPTY_RULES
@@ -33,7 +35,8 @@ def register(subparsers) -> None:
                    "the top-2")  # fmt: skip
     p.add_argument("--resamples", type=positive_int, default=DEFAULT_RESAMPLES,
                    help=f"bootstrap resamples (at least {MIN_RESAMPLES})")  # fmt: skip
-    p.add_argument("--seed", type=seed_int, default=42)
+    p.add_argument("--seed", type=seed_int, default=DEFAULT_SEED,
+                   help="seed of the learned policy's folds and the bootstrap")  # fmt: skip
     p.set_defaults(func=run_compare)
 
 
@@ -52,5 +55,5 @@ def run_compare(args: argparse.Namespace) -> int:
         print(f"{run['label']}: raw-margin AUC {base:.4f}; ECE "
               f"{run['calibration']['test']['ece_raw']:.4f} -> "
               f"{run['calibration']['test']['ece_calibrated']:.4f}")  # fmt: skip
-    print(f"wrote {args.out}/compare.json, compare.md, accuracy_vs_qe.png, reliability_*.png")
+    say(f"wrote {args.out}/compare.json, compare.md, accuracy_vs_qe.png, reliability_*.png")
     return 0
