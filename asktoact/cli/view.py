@@ -22,6 +22,7 @@ from pathlib import Path
 
 from asktoact.base import AskToActError
 from asktoact.cli.args import check_output, port, positive_int
+from asktoact.cli.live import WEB_PORT
 
 INDEX_KEYS = ("id", "command", "asked", "question", "answer", "final", "gold", "correct",
               "status")  # fmt: skip
@@ -43,7 +44,7 @@ def register(sub) -> None:
     p.add_argument("--views", action="store_true", help="with --screenshot: each view too")
     p.add_argument("--size", default="1600x900", help="with --screenshot: window size WxH")
     p.add_argument("--fps", type=positive_int, default=10, help="with --video: frames per second")
-    p.add_argument("--web-port", type=port, default=9090, help="with --serve: the page's port")
+    p.add_argument("--web-port", type=port, default=WEB_PORT, help="with --serve: the page's port")
     p.add_argument("--grpc-port", type=port, default=9877,
                    help="the viewer's gRPC port (--serve: the file's server)")  # fmt: skip
     p.set_defaults(func=run_view)
