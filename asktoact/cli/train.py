@@ -22,26 +22,6 @@ from asktoact.grounding.models import MODELS
 from asktoact.grounding.models.training import AUG_SLOTS
 from asktoact.grounding.schema import DEFAULT_SEED
 
-# CLI flag (argparse dest) -> transformer config field; only flags given are passed on.
-TRANSFORMER_FLAGS = {
-    "text_model": "text_model",
-    "epochs": "epochs",
-    "seed": "seed",
-    "lr": "lr",
-    "head_lr": "head_lr",
-    "batch_size": "batch_size",
-    "eval_batch_size": "eval_batch_size",
-    "grad_accum": "grad_accum",
-    "weight_decay": "weight_decay",
-    "warmup_ratio": "warmup_ratio",
-    "max_length": "max_length",
-    "fit_max_length": "fit_max_length",
-    "pad_to_max_length": "pad_to_max_length",
-    "length_bucketing": "length_bucketing",
-    "threads": "threads",
-    "freeze_encoder": "freeze_encoder",
-    "label_smoothing": "label_smoothing",
-}
 TFIDF_FLAGS = {"C": "C", "seed": "seed"}
 TFIDF_CONFIG = "asktoact.grounding.models.tfidf:TfidfConfig"
 TRANSFORMER_CONFIG = "asktoact.grounding.models.transformer:TransformerConfig"
@@ -66,6 +46,8 @@ TRANSFORMER_OPTIONS = {
     "freeze_encoder": ("train only the classification head on cached encoder features", bool),
     "label_smoothing": ("cross-entropy label smoothing", unit_float),
 }
+# argparse dest -> transformer config field (the same names); only options given are passed on
+TRANSFORMER_FLAGS = {name: name for name in ("seed", *TRANSFORMER_OPTIONS)}
 # multimodal kinds (issue 13): the image/context flags, plus the text flags each kind shares
 IMAGE_FLAGS = {"image_encoder": "image_encoder", "frames": "frames", "context": "context",
                "image_weight": "image_weight", "context_weight": "context_weight"}  # fmt: skip
