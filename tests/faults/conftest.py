@@ -17,6 +17,8 @@ TEMPLATES = [
     ("take a photo", "send image"),
 ]
 WORDS = "turn left right go forward two feet take a photo please now".split()
+FAST_TFIDF = {"char_ngrams": (0, 0), "max_iter": 100}
+"""Word n-grams only and few L-BFGS iterations: a fit in well under a second."""
 
 
 def rows(n: int, seed: int) -> list[dict]:
@@ -35,7 +37,7 @@ def tfidf_model():
     """A fitted TF-IDF classifier (a fresh one per test: tests damage what it saves)."""
     from asktoact.grounding.models import make_model
 
-    return make_model("tfidf", {"char_ngrams": (0, 0)}).fit(rows(60, 0))
+    return make_model("tfidf", FAST_TFIDF).fit(rows(60, 0))
 
 
 @pytest.fixture(scope="session")

@@ -34,3 +34,29 @@ def test_safe_text_is_always_valid_utf8(raw, clean):
     out = safe_text(raw)
     assert out == clean
     out.encode("utf-8")  # never raises
+
+
+def test_an_interrupted_run_keeps_the_finished_episode_records(tfidf_model, tmp_path, capsys,
+                                                               monkeypatch):  # fmt: skip
+    import json
+
+    from asktoact.episodes.runner import EpisodeRunner
+
+    model_dir = tfidf_model.save(tmp_path / "model")
+    real_run, calls = EpisodeRunner.run, []
+
+    def run_then_interrupt(self, spec):
+        calls.append(spec)
+        if len(calls) == 3:
+            raise KeyboardInterrupt  # Ctrl-C during the third episode
+        return real_run(self, spec)
+
+    monkeypatch.setattr(EpisodeRunner, "run", run_then_interrupt)
+    out = tmp_path / "run"
+    rc = main(["run", "--model", str(model_dir), "--limit", "5", "--out", str(out),
+               "--size", "64x48", "--quiet"])  # fmt: skip
+    assert rc == 130
+    assert not (out / "episodes.jsonl").exists()  # never looks complete ...
+    kept = (out / "episodes.jsonl.partial").read_text().splitlines()
+    assert len(kept) == 2 and all(json.loads(line)["instruction"] for line in kept)  # ... but kept
+    assert "2 finished episode records kept" in capsys.readouterr().err

@@ -12,7 +12,7 @@ import pytest
 from asktoact.base import ArtifactError
 from asktoact.grounding.models import integrity, load_model, make_model
 
-from .conftest import rows
+from .conftest import FAST_TFIDF, rows
 
 TEXTS = ["turn left please", "take a photo", "go forward two feet"]
 
@@ -107,7 +107,7 @@ def test_an_interrupted_save_leaves_the_old_model_whole(tfidf_model, tmp_path, m
     folder = tfidf_model.save(tmp_path / "m")
     (folder / "metrics.json").write_text("{}")  # beside the model, replaced with it
     before = tfidf_model.predict_proba(TEXTS)
-    newer = make_model("tfidf", {"char_ngrams": (0, 0), "C": 0.01}).fit(rows(60, 1))
+    newer = make_model("tfidf", {**FAST_TFIDF, "C": 0.01}).fit(rows(60, 1))
 
     def fail(*args, **kwargs):
         raise OSError(28, "No space left on device")
@@ -132,7 +132,7 @@ def test_a_save_that_fails_midway_leaves_the_old_model_whole(tfidf_model, tmp_pa
 
     monkeypatch.setattr(tfidf, "save_file", full_disk)  # vocab.json written, weights fail
     with pytest.raises(OSError):
-        make_model("tfidf", {"char_ngrams": (0, 0)}).fit(rows(60, 2)).save(folder)
+        make_model("tfidf", FAST_TFIDF).fit(rows(60, 2)).save(folder)
     np.testing.assert_allclose(load_model(folder).predict_proba(TEXTS), before, atol=1e-12)
     assert _leftovers(tmp_path) == []
 
@@ -140,7 +140,7 @@ def test_a_save_that_fails_midway_leaves_the_old_model_whole(tfidf_model, tmp_pa
 def test_saving_over_a_model_replaces_it_in_one_step(tfidf_model, tmp_path):
     folder = tfidf_model.save(tmp_path / "m")
     (folder / "stale.txt").write_text("from the old model")
-    newer = make_model("tfidf", {"char_ngrams": (0, 0), "C": 0.01}).fit(rows(60, 1))
+    newer = make_model("tfidf", {**FAST_TFIDF, "C": 0.01}).fit(rows(60, 1))
     newer.save(folder)
     assert not (folder / "stale.txt").exists()
     np.testing.assert_allclose(load_model(folder).predict_proba(TEXTS),
