@@ -79,8 +79,11 @@ def _split_arrays(model, scored, outcome: tuple[np.ndarray, np.ndarray]) -> dict
     first = [i for i, r in enumerate(rows) if r.get("wizard_asked") and r.get("first_command")]
     first_probs = np.zeros((0, scored.probs.shape[1]), dtype=np.float32)
     if first:
+        from asktoact.grounding.observations import row_images
+
         texts = [str(rows[i]["first_command"]) for i in first]
-        first_probs = np.asarray(model.predict_proba(texts), dtype=np.float32)
+        images = row_images([rows[i] for i in first])  # a multimodal model sees the same frame
+        first_probs = np.asarray(model.predict_proba(texts, images=images), dtype=np.float32)
     return {
         "ids": _text(r["id"] for r in rows), "golds": _text(r["label"] for r in rows),
         "instructions": _text(r["instruction"] for r in rows),
