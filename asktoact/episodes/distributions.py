@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from asktoact.base import ArtifactError
+from asktoact.grounding.observations import row_images
 
 DISTRIBUTIONS_FILE = "distributions.npz"
 SCHEMA = 1
@@ -79,8 +80,6 @@ def _split_arrays(model, scored, outcome: tuple[np.ndarray, np.ndarray]) -> dict
     first = [i for i, r in enumerate(rows) if r.get("wizard_asked") and r.get("first_command")]
     first_probs = np.zeros((0, scored.probs.shape[1]), dtype=np.float32)
     if first:
-        from asktoact.grounding.observations import row_images
-
         texts = [str(rows[i]["first_command"]) for i in first]
         images = row_images([rows[i] for i in first])  # a multimodal model sees the same frame
         first_probs = np.asarray(model.predict_proba(texts, images=images), dtype=np.float32)
