@@ -30,7 +30,7 @@ from asktoact.grounding.replies import stated_place, stated_slots
 from asktoact.policy import signals
 from asktoact.policy.ask import ThresholdPolicy, policy_from_dict
 from asktoact.policy.calibration import Calibration
-from asktoact.policy.fill import constrain, fill_resolve, label_targets, question_avoiding
+from asktoact.policy.fill import constrain, fill_resolve, question_avoiding
 from asktoact.policy.mechanisms import MECHANISMS, prune, rerun_text
 from asktoact.policy.questions import Question, QuestionTyper
 
@@ -96,6 +96,9 @@ class AskToAct:
     typer: QuestionTyper | None = None  # None means the rules only
     mechanism: str = "prune"  # prune | rerun | fill (policy/fill.py: the answer written in)
     k: int = TOP_K  # candidates kept for pruning and reported as top-k
+    # fill, live: the world's place names; a one-goto command naming one (or a near-miss of
+    # one) has it written into the candidates. None offline (no world to name places).
+    places: frozenset | None = field(default=None, compare=False)
     # How the policy reads the probabilities (policy/calibration.py); None: the raw softmax.
     calibration: Calibration | None = None
 
@@ -120,8 +123,8 @@ class AskToAct:
         if self.calibration is not None:  # temperature scaling keeps the ranking, moves the margin
             p = self.calibration.apply(p[None, :])[0]
         stated = stated_slots(instruction) if self.mechanism == "fill" else {}
-        if self.mechanism == "fill":
-            stated.update(stated_place(instruction, label_targets(tuple(classes))))
+        if self.mechanism == "fill" and self.places:
+            stated.update(stated_place(instruction, self.places))
         if stated:  # fill: the command's own values are written into the candidates first
             classes, p = constrain(p, classes, stated, self.k)
         idx = signals.top_k(p, self.k)

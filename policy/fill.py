@@ -31,6 +31,7 @@ from asktoact.grounding.labels import (
     parse_label,
 )
 from asktoact.grounding.numbers import parse_number
+from asktoact.policy.mechanisms import label_attributes
 from asktoact.policy.oracle import NEITHER, NO_VALUE
 
 SLOT_KINDS = {
@@ -43,12 +44,12 @@ SLOT_KINDS = {
 """Action kinds that carry each slot (the image slot is the photo action itself)."""
 
 
-def _set(a: Action, slot: str, value: str) -> Action | None:
+def _set(a: Action, slot: str, value: str, strict: bool = False) -> Action | None:
     """``a`` with ``slot`` = ``value``, or None when this action cannot carry that value."""
     if slot == "direction":
         compass = COMPASS.get(value.replace(" ", ""))
-        if compass and a.kind in ("turn", "face"):
-            return Action("face", heading=compass)
+        if compass:  # strict (a command's own words): "turn northwest" may be a left turn
+            return Action("face", heading=compass) if a.kind == "face" or not strict else None
         if a.kind == "turn" and value in ("left", "right"):
             return replace(a, direction=value, degrees=a.degrees or 90.0)
         if a.kind == "move" and value in ("forward", "back", "left", "right"):
@@ -75,9 +76,11 @@ def _set(a: Action, slot: str, value: str) -> Action | None:
 
 
 @lru_cache(maxsize=65536)
-def set_slot(label: str, slot: str, value: str) -> str | None:
+def set_slot(label: str, slot: str, value: str, strict: bool = False) -> str | None:
     """``label`` with ``slot`` set to ``value``, rendered and re-read through the grammar; None
-    when the label has no action that carries the slot (it is not of the right kind)."""
+    when the label has no action that carries the slot (it is not of the right kind). With
+    ``strict`` a compass heading replaces only a heading (a person's answer "south" may turn a
+    turn into a face; a command's own "turn northwest" constrains only face candidates)."""
     actions = list(actions_of(label))
     if slot == "image":
         photos = [a for a in actions if a.kind == "photo"]
@@ -87,7 +90,7 @@ def set_slot(label: str, slot: str, value: str) -> str | None:
         return ", ".join(rest) if value == "no" and rest else None
     for i, a in enumerate(actions):
         if a.kind in SLOT_KINDS.get(slot, ()):
-            new = _set(a, slot, value)
+            new = _set(a, slot, value, strict)
             if new is None:
                 return None
             actions[i] = new
@@ -96,10 +99,10 @@ def set_slot(label: str, slot: str, value: str) -> str | None:
     return None
 
 
-def set_slots(label: str, slots: Mapping[str, str]) -> str | None:
+def set_slots(label: str, slots: Mapping[str, str], strict: bool = False) -> str | None:
     """``label`` with every slot set, or None when one of them does not fit it."""
     for slot, value in slots.items():
-        label = set_slot(label, slot, value)
+        label = set_slot(label, slot, value, strict)
         if label is None:
             return None
     return label
@@ -110,8 +113,9 @@ def fill(
     slots: Mapping[str, str | None],
     proposed: str | None = None,
 ) -> str:
-    """The final label: the top-ranked candidate that can take every answered slot value, with
-    those values set. A confirmation (``proposed``) keeps the proposed label on "yes" and takes
+    """The final label: one of the asked pair (top-1, top-2) when it already has every answered
+    value, else the top-ranked candidate that can take every answered slot value, with those
+    values set. A confirmation (``proposed``) keeps the proposed label on "yes" and takes
     the next candidate on "no"; :data:`NO_VALUE` keeps the candidates that lack the slot (as
     pruning does); no usable value keeps the top-1."""
     if not candidates:
@@ -127,6 +131,9 @@ def fill(
     pool = [c for c in candidates if not absent & set(_slots_of(c))] or list(candidates)
     if not values:
         return pool[0]
+    for label in candidates[:2]:  # the asked pair: one of them as it is, when it agrees
+        if all(label_attributes(label).get(s) == v for s, v in values.items()):
+            return label
     for label in pool:
         composed = set_slots(label, values)
         if composed is not None:
@@ -155,7 +162,8 @@ def constrain(
     merged: dict[str, float] = {}
     for i in order:
         label = str(classes[i])
-        new = set_slots(label, {s: v for s, v in stated.items() if _fits(label, s)}) or label
+        stated_here = {s: v for s, v in stated.items() if _fits(label, s)}
+        new = set_slots(label, stated_here, strict=True) or label
         merged[new] = merged.get(new, 0.0) + float(p[i])
     head = set(int(i) for i in order)
     tail = []
@@ -203,11 +211,3 @@ def fill_resolve(question, candidates: Sequence[str], answer: str | None, slots=
     if answer is not None:
         values[question.slot] = answer
     return fill(candidates, values, question.proposed)
-
-
-@lru_cache(maxsize=8)
-def label_targets(classes: tuple[str, ...]) -> frozenset[str]:
-    """The goto targets the label vocabulary names (the places the classifier knows)."""
-    return frozenset(
-        a.target for c in classes for a in actions_of(c) if a.kind == "goto" and a.target
-    )

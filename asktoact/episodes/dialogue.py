@@ -122,6 +122,16 @@ def unknown_place(instruction: str, top1: str, env) -> str | None:
         return None  # "go forward some", "go over there", "the room on the left": not a name
     if any(f.kind == "goto" and f.target == a.target for f in actions_of(top1)):
         return None
-    if not isinstance(resolve(place_graph(env), parse_target(a.mode, a.target), env.pose), Unresolved):
+    if not isinstance(
+        resolve(place_graph(env), parse_target(a.mode, a.target), env.pose), Unresolved
+    ):
         return None
     return a.canonical()
+
+
+def world_place_names(env) -> frozenset:
+    """The canonical names of the world's rooms, doorways, objects and start places."""
+    from asktoact.sim.landmarks import named_places
+    from asktoact.sim.navigation import place_graph
+
+    return frozenset(name for _, name in named_places(place_graph(env)).values())

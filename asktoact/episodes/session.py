@@ -50,6 +50,7 @@ def open_session(
     from dataclasses import replace
 
     from asktoact.episodes.demo import live_reject, load_or_demo_model, make_agent
+    from asktoact.episodes.dialogue import world_place_names
     from asktoact.episodes.runner import EpisodeRunner, RunnerConfig
     from asktoact.sim import SimConfig, make_env
 
@@ -71,6 +72,8 @@ def open_session(
         recorder = Recorder(recording)
     # A person at the loop (the demo) gets the reject option and the unknown-place check.
     reject = live_reject(model, cfg.policy, cfg.model) if person else None
+    if person:  # fill writes a place the command names (or nearly names) into the candidates
+        agent = replace(agent, places=world_place_names(env))
     runner = EpisodeRunner(model, agent, env, answers, recorder, RunnerConfig(seed=cfg.seed),
                            reject=reject)  # fmt: skip
     return runner, start
