@@ -91,6 +91,7 @@ def fit_temperature(probs: np.ndarray, gold: np.ndarray) -> float:
     g = np.asarray(gold)[keep]
 
     def loss(log_t: float) -> float:
+        """Mean NLL at T = exp(log_t) (log-sum-exp, stable)."""
         z = logp / np.exp(log_t)
         z_max = z.max(axis=1, keepdims=True)
         lse = np.log(np.exp(z - z_max).sum(axis=1)) + z_max[:, 0]

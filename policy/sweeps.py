@@ -150,6 +150,7 @@ def compare_sweeps(sweeps: dict[str, Sweep], selected: dict[str, int], baseline:
     n_groups = group_index(groups)[1]
 
     def stats(values: np.ndarray, name: str) -> np.ndarray:
+        """SUMMARY_KEYS of one policy from one set of pooled means (estimate or a resample)."""
         start, p = spans[name]
         qe, acc = values[start : start + p], values[start + p : start + 2 * p]
         return _summary(qe, acc, acc[selected[name]])
@@ -158,6 +159,7 @@ def compare_sweeps(sweeps: dict[str, Sweep], selected: dict[str, int], baseline:
     boot = {n: np.array([stats(d, n) for d in draws]) for n in names}
 
     def interval(e: float, d: np.ndarray) -> dict:
+        """The percentile interval of the draws around the estimate."""
         low, high = np.quantile(d, [0.025, 0.975])
         return Interval(
             float(e), float(low), float(high), 0.95, len(d), n_groups, len(groups)

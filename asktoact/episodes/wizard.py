@@ -112,6 +112,7 @@ def _examples(run, asked, wizard, margin_instr, margin_first) -> dict:
     top2 = [[classes[i] for i in signals.top_k(p, 2)] for p in test.probs]
 
     def row(i: int) -> dict:
+        """One example row for the tables."""
         return {"id": str(test.ids[i]), "instruction": str(test.instructions[i]),
                 "gold": str(test.golds[i]), "top2": top2[i], "margin": round(float(margin_instr[i]), 4),
                 "first_command": str(test.first_commands[i]),
