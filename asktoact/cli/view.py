@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -48,6 +49,14 @@ def register(sub) -> None:
     p.add_argument("--grpc-port", type=port, default=9877,
                    help="the viewer's gRPC port (--serve: the file's server)")  # fmt: skip
     p.set_defaults(func=run_view)
+
+
+def _emit(text: str) -> None:
+    """The result on stdout; a reader that stopped early (``| head``) is not an error."""
+    try:
+        print(text, flush=True)
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
 
 
 def _say(text: str) -> None:
@@ -124,9 +133,9 @@ def run_view(args: argparse.Namespace) -> int:
     if args.list:
         chosen = records if wanted is None else [records[i] for i in wanted]
         if args.json:
-            print("\n".join(json.dumps(index_json(r), ensure_ascii=False) for r in chosen))
+            _emit("\n".join(json.dumps(index_json(r), ensure_ascii=False) for r in chosen))
         else:
-            print(_table(index_rows(chosen)))
+            _emit(_table(index_rows(chosen)))
         return 0
     if args.video:
         from asktoact.recording.video import export_video

@@ -258,7 +258,8 @@ class EpisodeRunner:
         if rec is None:
             return
         rec.begin_episode(index, spec.instruction, frame if self.config.record_frames else None,
-                          pose=self.env.pose, episode_id=spec.id)  # fmt: skip
+                          pose=self.env.pose, episode_id=spec.id,
+                          state=np.array(self.env.data.qpos))  # fmt: skip
         rec.log_candidates(decision.top_labels, decision.top_probs, decision.margin,
                            decision.entropy, self._tau())  # fmt: skip
         q = decision.question
@@ -270,9 +271,14 @@ class EpisodeRunner:
     def _log_after(self, result: EpisodeRecord, executed, grounding: dict | None = None) -> None:
         if self.recorder is None:
             return
-        after = self._frame() if self.config.record_frames else None
         record = executed.to_dict(trajectory=True)
-        duration = self.recorder.log_execution(record, after, render=self.env.render)
+        if self.config.record_frames and getattr(self.recorder, "after_frames", None):
+            # rendered off this thread, or the next command's frame when nothing moves between
+            state = np.array(self.env.data.qpos)
+            duration = self.recorder.log_execution(record, None, state=state)
+        else:
+            after = self._frame() if self.config.record_frames else None
+            duration = self.recorder.log_execution(record, after, render=self.env.render)
         # grounding_model / grounding_image pass through as named values of the episode record
         self.recorder.end_episode({**result.to_dict(), **(grounding or {})}, duration)
 

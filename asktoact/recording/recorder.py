@@ -44,6 +44,7 @@ import rerun as rr  # noqa: E402
 import rerun_bindings  # noqa: E402
 
 from asktoact.recording import rows, scene  # noqa: E402
+from asktoact.recording.afterframes import AfterFrames  # noqa: E402
 from asktoact.recording.atomic import PartFile  # noqa: E402
 from asktoact.recording.config import RecordingConfig  # noqa: E402,F401  (re-exported)
 from asktoact.recording.encoder import LogWorker, image_archetype  # noqa: E402
@@ -121,6 +122,8 @@ class Recorder:
         self._last_pose: dict | None = None
         self._pinholes: set[tuple] = set()
         self._last_image: tuple | None = None  # (frame array, its archetype): see _image
+        self.after_frames: AfterFrames | None = None  # set by log_env
+        self._pending: tuple | None = None  # an after-action frame not logged yet: see _settle
         self.saved = False  # whether the file sink is open (see _save)
         self.bounds: tuple[float, float, float, float] | None = None  # the house, once logged
         self._robot_drawn = False
@@ -171,6 +174,9 @@ class Recorder:
             return
         self.closed = True
         try:
+            self.worker.call(self._settle, None, None)  # the last episode's after frame
+            if self.after_frames is not None:
+                self.worker.call(self.after_frames.close)  # on the thread that rendered
             self.worker.stop()  # every queued call is in the stream before the footer
         except RuntimeError as exc:
             print(f"warning: {exc}", file=sys.stderr)
@@ -232,6 +238,7 @@ class Recorder:
         w, h = int(env.config.width), int(env.config.height)
         for name in (C.FRONT_CAMERA, C.FOLLOW_CAMERA):
             self.mounts[name] = scene.camera_mount(env.model, name, w, h)
+        self.after_frames = AfterFrames(env.model, w, h)  # renders on the worker thread
 
     def log_world(self, boxes: Sequence[dict], rooms: Sequence | None = None) -> None:
         """Log the world's boxes ({name, kind, center, half_size, rgba[, yaw_deg]}) and the
@@ -273,11 +280,13 @@ class Recorder:
 
     @_on_worker
     def begin_episode(self, index: int, command: str, frame: np.ndarray | None, pose=None,
-                      episode_id: str | None = None) -> None:  # fmt: skip
-        """Start episode ``index`` at the current sim time: the command and its frame. A start
-        pose away from the last end pose is said in the dialogue (the run reset the robot)."""
+                      episode_id: str | None = None, state=None) -> None:  # fmt: skip
+        """Start episode ``index`` at the current sim time: the command and its frame (taken
+        with the robot at ``state``, its qpos). A start pose away from the last end pose is
+        said in the dialogue (the run reset the robot)."""
         if self.file_only and not self.saved:
             self._save()
+        self._settle(frame, state)
         self.episode = int(index)
         self._at(0.0)
         s = self.stream
@@ -334,22 +343,55 @@ class Recorder:
         """The final label the controller executes."""
         self.stream.log(DIALOGUE, rr.TextLog(f"action: {label}", level="INFO"))
 
-    def log_execution(self, result: dict, frame: np.ndarray | None = None, render=None) -> float:
+    def log_execution(self, result: dict, frame: np.ndarray | None = None, render=None,
+                      state=None) -> float:  # fmt: skip
         """The executed motion (trajectory, poses over sim time, after-frame) and its status.
 
-        ``result`` is an execution record (``ExecutionResult.to_dict()``-like). When the front
-        camera's after-action frame is blank (facing a wall) and ``render(camera)`` is given,
-        the chase camera's frame is logged instead, and the dialogue says so. Returns the
-        episode's sim seconds; the next episode starts after them.
+        ``result`` is an execution record (``ExecutionResult.to_dict()``-like). The after-action
+        frame is ``frame``, or with ``state`` (the robot's qpos at the end; after
+        :meth:`log_env`) rendered on the worker thread, or taken from the next command's frame
+        when that shows the same state. When the front camera's frame is blank (facing a wall),
+        the chase camera's frame is logged instead (``render(camera)`` renders it when a frame
+        is given), and the dialogue says so. Returns the episode's sim seconds; the next
+        episode starts after them.
         """
         duration = _duration(result)
         camera = "front"
         if frame is not None and render is not None and scene.frame_is_blank(frame):
             frame, camera = self._chase_frame(frame, render)  # renders here: the env's thread
-        self.worker.call(self._log_execution, result, frame, camera, duration)
+        if frame is None and state is not None and self.after_frames is not None:
+            state = np.array(state, dtype=np.float64, copy=True)
+        else:
+            state = None
+        self.worker.call(self._log_execution, result, frame, camera, duration, state)
         return duration
 
-    def _log_execution(self, result: dict, frame, camera: str, duration: float) -> None:
+    def _settle(self, frame: np.ndarray | None, state) -> None:
+        """Log the pending after-action frame (on the worker): the next command's ``frame``
+        when it shows the same ``state``, else one rendered from the pending state."""
+        if self._pending is None:
+            return
+        qpos, end, duration, episode, offset = self._pending
+        self._pending = None
+        same = frame is not None and state is not None and np.array_equal(state, qpos)
+        after, camera = self.after_frames.outcome(qpos, frame if same else None)
+        if after is None:
+            return
+        now = (self.episode, self.sim_offset)
+        self.episode, self.sim_offset = episode, offset
+        self._at(duration)
+        self._log_after_frame(after, end, camera, duration)
+        self.episode, self.sim_offset = now
+
+    def _log_after_frame(self, frame: np.ndarray, end, camera: str, duration: float) -> None:
+        if camera != "front":
+            self.stream.log(DIALOGUE, rr.TextLog(
+                "after-action frame from the chase camera: the front camera faces a wall",
+                level="DEBUG"))  # fmt: skip
+        self._log_frame(CAMERA_AFTER, frame, end, camera, duration)
+
+    def _log_execution(self, result: dict, frame, camera: str, duration: float,
+                       state=None) -> None:  # fmt: skip
         traj = list(result.get("trajectory") or [])
         t0 = float(traj[0].get("t", 0.0)) if traj else 0.0  # env time at the start of the motion
         self._log_poses(rows.downsample(traj, int(self.config.max_pose_samples)), t0)
@@ -363,14 +405,14 @@ class Recorder:
         if end:
             self._log_pose(end)
         if frame is not None:
-            if camera != "front":
-                self.stream.log(DIALOGUE, rr.TextLog(
-                    "after-action frame from the chase camera: the front camera faces a wall",
-                    level="DEBUG"))  # fmt: skip
-            self._log_frame(CAMERA_AFTER, frame, end, camera, duration)
+            self._log_after_frame(frame, end, camera, duration)
         status = str(result.get("status", "unknown"))
         level = STATUS_LEVEL.get(status, "WARN")
         self.stream.log(DIALOGUE, rr.TextLog(f"status: {status}", level=level))
+        if state is not None:  # the frame comes later (_settle), or now for a live viewer
+            self._pending = (state, end, duration, self.episode, self.sim_offset)
+            if not self.file_only:
+                self._settle(None, None)
 
     def _chase_frame(self, frame: np.ndarray, render) -> tuple[np.ndarray, str]:
         from asktoact.base import AskToActError

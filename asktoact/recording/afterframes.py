@@ -1,0 +1,62 @@
+"""After-action frames rendered on the recording's worker thread, from a copy of the state.
+
+The episode thread hands over the robot's joint positions when the motion ends and goes on;
+the worker renders the front camera from them with a renderer and an ``MjData`` of its own
+(the world is static, so the robot's ``qpos`` is the whole state), and the chase camera
+instead when the front one faces a wall. The recorder renders nothing when the next command's
+frame shows the same state: it logs that frame as the after-action frame too.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from asktoact.recording.scene import frame_is_blank
+
+
+class AfterFrames:
+    """A second renderer for one model, created lazily on the thread that first renders."""
+
+    def __init__(self, model, width: int, height: int):
+        self.model, self.width, self.height = model, int(width), int(height)
+        self._renderer = None
+        self._data = None
+        self.error: str | None = None
+
+    def _ensure(self) -> bool:
+        if self._renderer is None and self.error is None:
+            import mujoco
+
+            from asktoact.sim.render import FrameRenderer
+
+            self._data = mujoco.MjData(self.model)
+            self._renderer = FrameRenderer(self.model, self.width, self.height)
+            if not self._renderer.available:
+                self.error = self._renderer.error or "rendering unavailable"
+        return self.error is None
+
+    def render(self, qpos: np.ndarray, camera: str = "front") -> np.ndarray | None:
+        """The frame of ``camera`` with the robot at ``qpos``; None when nothing can render."""
+        import mujoco
+
+        if not self._ensure():
+            return None
+        self._data.qpos[:] = qpos
+        mujoco.mj_forward(self.model, self._data)
+        return self._renderer.render(self._data, camera)
+
+    def outcome(self, qpos: np.ndarray, front: np.ndarray | None = None):
+        """(frame, camera) after the action: ``front`` (or the front camera rendered at
+        ``qpos``), or the chase camera's frame when the front one faces a wall."""
+        frame = front if front is not None else self.render(qpos)
+        if frame is not None and frame_is_blank(frame):
+            chase = self.render(qpos, "follow")
+            if chase is not None:
+                return chase, "follow"
+        return frame, "front"
+
+    def close(self) -> None:
+        """Free the renderer (on the thread that made it)."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
