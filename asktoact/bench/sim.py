@@ -1,9 +1,12 @@
 """Simulation speed: steps/s and real-time factor of actions, render fps, end-pose errors.
 
 For every world: the controller's steps/s and real-time factor while executing a 90-degree
-turn and a 3 m move, front-camera render fps at 160x120, 320x240 and 640x480, each printed
-beside the raw ``mj_step`` rate of the same model (the ceiling), and the end-pose errors of
-turns of 10, 45, 90, 180, 360 degrees and moves of 1, 3, 10 feet.
+turn and a 3 m move beside the raw ``mj_step`` rate of the same model (the ceiling);
+front-camera render fps at 160x120, 320x240 and 640x480 with the shipped settings, MuJoCo's
+default quality and the model before issue 16 (ground drawn as a 0.1 m grid), timed in
+interleaved rounds (asktoact/bench/render_cost.py; ``--cost-study`` adds what each part of a
+world costs); and the end-pose errors of turns of 10, 45, 90, 180, 360 degrees and moves of 1,
+3, 10 feet.
 """
 
 from __future__ import annotations
@@ -32,9 +35,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--raw-steps", type=positive_int, default=50000, help="mj_step calls for the ceiling"
     )
+    parser.add_argument("--rounds", type=positive_int, default=3,
+                        help="interleaved render rounds per size (median shown)")  # fmt: skip
     parser.add_argument(
         "--render-defaults", action="store_true",
-        help="also render with MuJoCo's default quality (4x multisampling, shadows) for comparison",
+        help="(always on: MuJoCo's default quality is rendered beside the shipped settings)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--cost-study", action="store_true",
+        help="also render variants of each world at 320x240 (no ceilings/objects/walls, ...)",
     )  # fmt: skip
     parser.add_argument("--no-render", action="store_true", help="skip the render measurements")
     parser.add_argument(
@@ -72,22 +81,15 @@ def action_rate(env, label: str, pose: dict, repeats: int) -> dict:
             "real_time_factor": round(sim / wall, 1)}  # fmt: skip
 
 
-def render_fps(world: str, width: int, height: int, frames: int, **quality) -> dict:
-    """Front-camera frames per second at one size (one reused renderer)."""
+def render_unavailable(world: str) -> str | None:
+    """Why frames cannot be rendered here (no GL context), or None when they can."""
     from asktoact.sim import SimConfig, make_env
 
-    env = make_env(world, SimConfig(width=width, height=height, **quality))
+    env = make_env(world, SimConfig())
     try:
-        if not env.renderer.available:
-            return {"size": f"{width}x{height}", "fps": None, "error": env.renderer.error}
-        env.render("front")  # warm-up: context and texture upload
-        t0 = time.perf_counter()
-        for _ in range(frames):
-            env.render("front")
-        fps = frames / (time.perf_counter() - t0)
+        return None if env.renderer.available else env.renderer.error
     finally:
         env.close()
-    return {"size": f"{width}x{height}", "fps": round(fps, 1), **quality}
 
 
 def pose_errors(env) -> list[dict]:
@@ -133,12 +135,20 @@ def measure_world(world: str, args: argparse.Namespace) -> dict:
         hall_pose = {"x": hall.x, "y": hall.y, "yaw_deg": hall.yaw_deg}
         out["actions"].append(action_rate(env, "move forward 3 meters", hall_pose, args.repeats))
     env.close()
-    if not args.no_render:
-        out["render"] = [render_fps(world, w, h, args.frames) for w, h in SIZES]
-        if args.render_defaults:
-            out["render"] += [
-                render_fps(world, 320, 240, max(5, args.frames // 6), offsamples=4, shadows=True)
-            ]
+    why = None if args.no_render else render_unavailable(world)
+    if why:
+        out["render"] = [{"size": f"{w}x{h}", "fps": None, "error": why} for w, h in SIZES]
+    elif not args.no_render:
+        from asktoact.bench.render_cost import BEFORE, DEFAULTS, cost_study
+
+        variants = ("shipped", DEFAULTS, BEFORE)
+        out["render"] = [
+            r
+            for w, h in SIZES
+            for r in cost_study(world, w, h, args.frames, args.rounds, variants=variants)
+        ]
+        if args.cost_study:
+            out["render_cost"] = cost_study(world, 320, 240, args.frames, args.rounds)
     return out
 
 
@@ -175,9 +185,14 @@ def _print_report(header: dict, results: list[dict], errors: list[dict], skid: d
                   f"  RTF {a['real_time_factor']:>6}x  (sim {a['sim_seconds']} s,"
                   f" wall {a['wall_seconds'] * 1000:.1f} ms; ceiling {raw:,} steps/s)")  # fmt: skip
         for r in res.get("render", []):
-            extra = " (MuJoCo default quality)" if "offsamples" in r else ""
-            fps = f"{r['fps']:>7} fps" if r["fps"] is not None else f"unavailable: {r['error']}"
-            print(f"  render front {r['size']:<8} {fps}{extra}  (ceiling {raw:,} steps/s)")
+            fps = f"{r['fps']:>7} fps" if r.get("fps") is not None else f"unavailable: {r['error']}"
+            print(f"  render front {r['size']:<8} {fps}  x{r.get('vs_first', '-'):<5}"
+                  f" {r.get('variant', '')}")  # fmt: skip
+        if res.get("render_cost"):
+            print("  what the world costs (front camera, 320x240, x = fps / shipped fps):")
+            from asktoact.bench.render_cost import print_cost_study
+
+            print_cost_study(res["render_cost"])
     print("\nend-pose errors (train world, from the alley start; target - reached):")
     for row in errors:
         err = (
