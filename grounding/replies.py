@@ -24,9 +24,10 @@ from asktoact.grounding.answers import (
     _yes_no,
     angle_value,
     distance_value,
+    spoken_amounts,
 )
 from asktoact.grounding.labels import normalize_text, parse_label
-from asktoact.grounding.numbers import number_problem
+from asktoact.grounding.numbers import find_number, format_number, number_problem
 
 CANCEL = re.compile(
     r"^(?:(?:oh\s+)?(?:no|nope|nah)\s*,?\s*)?(?:cancel(?:\s+(?:that|it|this))?|never\s*mind"
@@ -49,6 +50,9 @@ _ORDINALS = (
         r"i don'?t care|up to you|your call)$"),
 )  # fmt: skip
 """Picking an offered option by position; "either" takes the robot's own first option."""
+AMOUNT = "amount"
+"""A number given without a unit beside a direction ("right, 60"): the angle of a turn or the
+distance (in feet) of a move, whichever action the answer ends up in (policy/fill.py)."""
 _SLOT_WORDS = {
     *DIRECTION_WORDS,
     *LENGTH_UNITS,
@@ -100,6 +104,9 @@ def _all_slots(t: str, asked: str | None) -> dict[str, str]:
         out["angle"] = a
     if (d := distance_value(t, bare=asked == "distance")) and "angle" not in out:
         out["distance"] = d
+    if "angle" not in out and "distance" not in out and "direction" in out:
+        if found := find_number(spoken_amounts(t)):  # "right, 60": an amount of that action
+            out[AMOUNT] = format_number(found[0])
     if asked == "traversal" or _STRICT_TRAVERSAL.search(t):
         mode = next((m for m, pattern in TRAVERSAL_ANSWERS if re.search(pattern, t)), None)
         if mode:

@@ -31,6 +31,7 @@ from asktoact.grounding.labels import (
     parse_label,
 )
 from asktoact.grounding.numbers import parse_number
+from asktoact.grounding.replies import AMOUNT
 from asktoact.policy.mechanisms import label_attributes
 from asktoact.policy.oracle import NEITHER, NO_VALUE
 
@@ -100,7 +101,15 @@ def set_slot(label: str, slot: str, value: str, strict: bool = False) -> str | N
 
 
 def set_slots(label: str, slots: Mapping[str, str], strict: bool = False) -> str | None:
-    """``label`` with every slot set, or None when one of them does not fit it."""
+    """``label`` with every slot set, or None when one of them does not fit it. A unitless
+    ``amount`` becomes the angle of a turn or the distance in feet of a move."""
+    slots = dict(slots)
+    if (amount := slots.pop(AMOUNT, None)) is not None:
+        kinds = [a.kind for a in actions_of(label)]
+        if "turn" in kinds and "angle" not in slots:
+            slots["angle"] = f"{amount} degrees"
+        elif "move" in kinds and "distance" not in slots:
+            slots["distance"] = f"{amount} {'foot' if amount == '1' else 'feet'}"
     for slot, value in slots.items():
         label = set_slot(label, slot, value, strict)
         if label is None:

@@ -88,7 +88,9 @@ def rejected_words(instruction: str) -> str:
     """What the robot says to a command it refuses."""
     problem = number_problem(instruction)
     if problem is not None:  # "move forward -5 feet": refused with the reason
-        return f"I cannot use {problem} in {instruction.strip()[:80]!r}; I will not move."
+        return (
+            f"I cannot use the number in {instruction.strip()[:80]!r} ({problem}); I will not move."
+        )
     return f"I did not understand {instruction.strip()[:80]!r}; I will not move."
 
 

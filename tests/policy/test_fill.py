@@ -58,3 +58,12 @@ def test_fill_agent_never_asks_a_value_the_command_states():
     assert forced.question.slot not in ("distance", "direction")
     prune = AskToAct(policy=ThresholdPolicy(0.5), mechanism="prune", k=3)
     assert prune.decide(np.array([0.4, 0.38, 0.22]), classes, "move forward 7 feet").asked
+
+
+def test_a_unitless_amount_goes_to_the_action_it_ends_in():
+    from asktoact.grounding.replies import read_reply
+
+    turn = read_reply("right, 60", "direction").slots
+    assert fill(["turn right 180 degrees", "move forward 3 feet"], turn) == "turn right 60 degrees"
+    move = read_reply("back, 4", "direction").slots
+    assert fill(["move forward 3 feet", "turn left 90 degrees"], move) == "move back 4 feet"
