@@ -1,0 +1,177 @@
+"""The scene half of :class:`~asktoact.recording.recorder.Recorder`: the static house, the
+robot drawn from its MJCF, the series styles, and the robot's and cameras' poses and frames.
+
+A mixin: it logs through ``self.stream`` and reads ``self.config``, ``self.mounts``,
+``self.episode`` and ``self.sim_offset`` that the recorder keeps.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import rerun as rr
+
+from asktoact.recording import rows, scene
+from asktoact.recording.afterframes import AfterFrames
+from asktoact.recording.encoder import image_archetype
+from asktoact.recording.paths import (
+    CAMERA_AFTER,
+    CAMERA_AFTER_MOUNT,
+    CAMERA_COMMAND,
+    CAMERA_COMMAND_MOUNT,
+    PROGRESS_ACCURACY,
+    PROGRESS_ASK_RATE,
+    ROBOT,
+    ROBOT_BOXES,
+    ROBOT_WHEELS,
+    ROOM_LABELS,
+    SIGNAL_ASKED,
+    SIGNAL_ENTROPY,
+    SIGNAL_MARGIN,
+    SIGNAL_TAU,
+    TIMELINE_EPISODE,
+    TIMELINE_SIM,
+    WORLD,
+    WORLD_PARTS,
+)
+
+FRUSTUM_COLOR = {CAMERA_COMMAND: (60, 170, 255, 255), CAMERA_AFTER: (255, 200, 0, 255)}
+ROBOT_HALF_SIZE = (0.254, 0.215, 0.12)  # the Jackal's footprint (sim/constants.FOOTPRINT_HALF)
+
+
+class SceneLogging:
+    """Static scene and poses; see the module docstring."""
+
+    # ------------------------------------------------------------ static world
+    def _log_styles(self) -> None:
+        """Series names, colours and markers; static, they hold for the whole run."""
+        styles = {
+            SIGNAL_MARGIN: rr.SeriesLines(names="margin", colors=(230, 90, 160), widths=2),
+            SIGNAL_TAU: rr.SeriesLines(names="tau (ask below)", colors=(250, 210, 60), widths=2),
+            SIGNAL_ENTROPY: rr.SeriesLines(
+                names="entropy", colors=(120, 170, 255), widths=1, visible_series=[False]
+            ),  # fmt: skip
+            SIGNAL_ASKED: rr.SeriesPoints(
+                names="asked (1) / acted (0)",
+                colors=(80, 220, 120),
+                markers="cross",
+                marker_sizes=5,
+            ),  # fmt: skip
+            PROGRESS_ACCURACY: rr.SeriesLines(
+                names="accuracy (gold known)", colors=(80, 220, 120), widths=2
+            ),  # fmt: skip
+            PROGRESS_ASK_RATE: rr.SeriesLines(names="ask rate", colors=(250, 160, 60), widths=2),
+        }
+        for path, style in styles.items():
+            self.stream.log(path, style, static=True)
+
+    def log_env(self, env) -> None:
+        """The static scene of an environment: the house with its room names, the robot from
+        the compiled model's visual geoms, and the robot's front and chase camera mounts."""
+        from asktoact.sim import constants as C
+
+        self.log_world(env.world.boxes(), rooms=env.world.rooms)
+        self.bounds = tuple(float(v) for v in env.world.bounds())
+        self.log_robot(scene.robot_parts(env.model, C.BASE_BODY))
+        w, h = int(env.config.width), int(env.config.height)
+        for name in (C.FRONT_CAMERA, C.FOLLOW_CAMERA):
+            self.mounts[name] = scene.camera_mount(env.model, name, w, h)
+        self.after_frames = AfterFrames(env.model, w, h)  # renders on the worker thread
+
+    def log_world(self, boxes: Sequence[dict], rooms: Sequence | None = None) -> None:
+        """Log the world's boxes ({name, kind, center, half_size, rgba[, yaw_deg]}) and the
+        room names (objects with ``.name`` and ``.center``) once, as static data."""
+        by_kind: dict[str, list[dict]] = {}
+        for box in boxes:
+            by_kind.setdefault(str(box.get("kind", "object")), []).append(box)
+        s = self.stream
+        s.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        for kind, items in by_kind.items():
+            s.log(
+                WORLD_PARTS.get(kind, f"world/{kind}"), rows.world_boxes(kind, items), static=True
+            )
+        if rooms:
+            positions, names = scene.room_labels(rooms)
+            s.log(ROOM_LABELS, rr.Points3D(positions, labels=names, show_labels=True,
+                                           radii=0.04, colors=(60, 60, 60)), static=True)  # fmt: skip
+
+    def log_robot(self, parts: Sequence[scene.Part]) -> None:
+        """The robot's visual geoms in its own frame (static; ``world/robot`` moves them)."""
+        boxes = [p for p in parts if p.shape == "box"]
+        wheels = [p for p in parts if p.shape == "cylinder"]
+        if boxes:
+            self.stream.log(ROBOT_BOXES, rr.Boxes3D(
+                centers=[p.pos for p in boxes], half_sizes=[p.size for p in boxes],
+                quaternions=[p.quat_xyzw for p in boxes], colors=[p.rgba for p in boxes],
+                fill_mode="solid"), static=True)  # fmt: skip
+        if wheels:
+            self.stream.log(ROBOT_WHEELS, rr.Cylinders3D(
+                lengths=[2 * p.size[1] for p in wheels], radii=[p.size[0] for p in wheels],
+                centers=[p.pos for p in wheels], quaternions=[p.quat_xyzw for p in wheels],
+                colors=[p.rgba for p in wheels], fill_mode="solid"), static=True)  # fmt: skip
+        self._robot_drawn = bool(parts)
+
+    # ------------------------------------------------------------ helpers
+    def _log_pose(self, pose: dict) -> None:
+        if not getattr(self, "_robot_drawn", False):  # no model given: the footprint stands in
+            self.stream.log(ROBOT_BOXES, rr.Boxes3D(half_sizes=[ROBOT_HALF_SIZE],
+                            centers=[(0, 0, 0.12)], colors=[(240, 190, 20)],
+                            fill_mode="solid"), static=True)  # fmt: skip
+            self._robot_drawn = True
+        self.stream.log(
+            ROBOT,
+            rr.Transform3D(
+                translation=(float(pose["x"]), float(pose["y"]), 0.0),
+                quaternion=rr.Quaternion(xyzw=scene.yaw_quat_xyzw(pose.get("yaw_deg", 0.0))),
+            ),  # quaternions everywhere on this entity: _log_poses sends them as columns
+        )
+
+    def _log_poses(self, points: list[dict], t0: float) -> None:
+        """The robot's transform at each trajectory sample, in one columnar call."""
+        if not points:
+            return
+        xyt = np.array([(p["x"], p["y"], p.get("t", 0.0), p.get("yaw_deg", 0.0)) for p in points],
+                       dtype=np.float64)  # fmt: skip
+        half = np.deg2rad(xyt[:, 3]) / 2
+        quats = np.zeros((len(points), 4), np.float32)  # (x, y, z, w): a yaw about +z
+        quats[:, 2], quats[:, 3] = np.sin(half), np.cos(half)
+        translation = np.zeros((len(points), 3), np.float32)
+        translation[:, :2] = xyt[:, :2]
+        self.stream.send_columns(
+            ROBOT,
+            indexes=[
+                rr.TimeColumn(TIMELINE_EPISODE, sequence=np.full(len(points), self.episode)),
+                rr.TimeColumn(TIMELINE_SIM, duration=self.sim_offset + xyt[:, 2] - t0),
+            ],
+            columns=rr.Transform3D.columns(translation=translation, quaternion=quats),
+        )
+
+    def _log_frame(self, path: str, frame: np.ndarray, pose: dict | None, camera: str,
+                   sim_seconds: float) -> None:  # fmt: skip
+        """A camera frame in 3D: the pinhole (once), where it was taken, and the image; the
+        image is encoded (on the worker thread, like every episode call)."""
+        height, width = np.shape(frame)[:2]
+        mount = self.mounts.get(camera) or scene.default_mount(camera, width, height)
+        if (path, camera, width, height) not in self._pinholes:
+            self._pinholes.add((path, camera, width, height))
+            self.stream.log(path, rr.Pinhole(
+                focal_length=mount.focal_px * height / mount.height, width=width, height=height,
+                camera_xyz=rr.ViewCoordinates.RUB, image_plane_distance=1.0,
+                color=FRUSTUM_COLOR[path]), static=True)  # fmt: skip
+        if pose is not None:
+            translation, quat = scene.mount_in_world(pose, mount)
+            mount_path = CAMERA_COMMAND_MOUNT if path == CAMERA_COMMAND else CAMERA_AFTER_MOUNT
+            self.stream.log(mount_path, rr.Transform3D(
+                translation=translation, quaternion=rr.Quaternion(xyzw=quat)))  # fmt: skip
+        self.stream.log(path, self._image(frame))
+
+    def _image(self, frame: np.ndarray):
+        """The frame's archetype, encoded once: an after-action frame is usually the very array
+        the next command's frame is (the runner reuses it), so its JPEG is reused too."""
+        last = self._last_image
+        if last is not None and last[0] is frame:
+            return last[1]
+        archetype = image_archetype(frame, self.config.jpeg_quality)
+        self._last_image = (frame, archetype)
+        return archetype
