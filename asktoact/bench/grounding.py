@@ -108,7 +108,7 @@ def _bench_one(job: dict) -> dict:
             config.update(image_encoder=job["image_encoder"], frames=job["frames"])
         if job.get("solver"):
             config = {"solver": job["solver"]}
-            result["model"] = f"tfidf ({job['solver']})"
+            result["solver"] = job["solver"]
         clf = make_model(job["kind"], config or None)
         rows = observe_splits(clf, {"train": rows}, predicted=False)["train"]
         result["train_rows"] = len(rows)

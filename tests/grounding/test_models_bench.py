@@ -36,6 +36,8 @@ def test_bench_grounding_tfidf_prints_measurements(tmp_path, capsys):
     row = lines[0]
     assert 0 < row["latency_p50_ms"] <= row["latency_p95_ms"]
     assert row["throughput_b64_per_s"] > 0 and row["peak_rss_mib"] > 0
+    assert row["solver"] == "fast" and row["train_seconds"] > 0  # time beside what it bought:
+    assert 0.5 <= row["val_accuracy"] <= 1.0 and "test_accuracy" not in row  # no test split
 
 
 def test_bench_rejects_unknown_model(tmp_path, capsys):
