@@ -71,6 +71,7 @@ _YES = r"\b(?:yes|yeah|yep|sure|please|correct|affirmative|do it|ok(?:ay)?)\b"
 
 
 def _direction(t: str) -> str | None:
+    t = re.sub(r"\b(counter|anti)[\s-]+clockwise\b", "counterclockwise", t)
     squashed = t.replace(" ", "").replace("-", "")
     if squashed in COMPASS and (len(squashed) > 1):  # "north east", "ne"
         return COMPASS[squashed]

@@ -141,7 +141,11 @@ def read_reply(
         value = _yes_no(t)
         if value == "no" and slot != "image":
             return Reply(raw, cancel=True)
-        return Reply(raw, {slot: value} if value else {})
+        if value is not None:
+            return Reply(raw, {slot: value})
+        # "three metres" to "Should I send an image after I move forward 10 feet?": a value
+        # for another slot, read with units only
+        return Reply(raw, _all_slots(t, None), problem=number_problem(t))
     problem = number_problem(t)
     t = re.sub(r"^(?:no|nope|not that|actually)\b[\s,]*", "", t)  # "no, left": a correction
     for index, pattern in _ORDINALS if options else ():  # before numbers: "the first one"

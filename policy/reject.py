@@ -47,7 +47,8 @@ def _grammar_words() -> frozenset:
     return frozenset({*DIRECTION_WORDS, *LENGTH_UNITS, *COMPASS, *UNITS_WORDS, *TENS_WORDS,
                       "hundred", "half", "quarter", "degree", "degrees", "turn", "rotate", "spin",
                       "face", "move", "go", "drive", "head", "back", "up", "into", "through",
-                      "send", "take", "image", "photo", "picture", "stop", "cancel"})  # fmt: skip
+                      "send", "take", "image", "photo", "picture", "stop", "cancel", "bit",
+                      "little", "touch", "tad", "slightly", "more", "further", "ahead"})  # fmt: skip
 
 
 STOPWORDS = frozenset(

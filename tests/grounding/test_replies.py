@@ -17,7 +17,8 @@ from asktoact.grounding.replies import read_reply, stated_slots
      ("distance", "1,000 feet", "1000 feet"), ("distance", "-5 feet", None),
      ("angle", "a quarter turn", "90 degrees"), ("angle", "all the way around", "360 degrees"),
      ("angle", "half a turn", "180 degrees"), ("angle", "three quarters of a turn", "270 degrees"),
-     ("target", "into it", None), ("direction", "counterclockwise", "left")],
+     ("target", "into it", None), ("direction", "counterclockwise", "left"),
+     ("direction", "counter clockwise", "left"), ("direction", "clockwise", "right")],
 )  # fmt: skip
 def test_units_and_amounts(slot, text, value):
     assert parse_answer(slot, text) == value
@@ -71,3 +72,8 @@ def test_read_reply_never_raises(text, slot):
     read_reply(text, slot, ("a", "b"))
     read_reply(text, slot, yes_no=True)
     stated_slots(text)
+
+
+def test_a_yes_no_question_still_reads_another_slots_value():
+    reply = read_reply("three metres", "image", ("yes", "no"), yes_no=True)
+    assert reply.slots == {"distance": "3 meters"} and not reply.cancel
