@@ -20,7 +20,8 @@ from asktoact.recording.viewer import WebViewerServer, screenshot_recording  # n
 
 CHROMIUM = "/usr/bin/chromium"
 SHOT_DIR = os.environ.get("ASKTOACT_SCREENSHOT_DIR")  # keep the screenshots here when set
-VIEW_NAMES = ("World", "Dialogue", "Camera at command", "Top-k probabilities", "Candidates")
+VIEW_NAMES = ("World", "Dialogue", "Episodes", "Camera at command", "Camera after action",
+              "Top-k candidates", "Ask signals: margin vs tau, asked")  # fmt: skip
 
 
 TINY = [("turn left", "turn left 90 degrees"), ("turn right", "turn right 90 degrees"),
@@ -172,3 +173,24 @@ def test_demo_serve_binds_localhost_and_stops_cleanly(tmp_path):
             proc.kill()
             proc.wait()
     assert _listening(web) == [] and _listening(grpc) == []  # the viewer server went with it
+
+
+@pytest.mark.slow
+def test_view_screenshot_of_an_existing_recording(rrd, tmp_path, capsys):
+    import json
+
+    from asktoact.cli.main import main
+
+    before = rrd.read_bytes()
+    png = tmp_path / "shot.png"
+    try:
+        rc = main(["view", str(rrd), "--screenshot", str(png), "--episode", "2"])
+    except Exception as exc:  # no Vulkan adapter: mesa-vulkan-drivers missing
+        pytest.skip(f"headless rerun viewer unavailable: {exc}")
+    out, err = capsys.readouterr()
+    if rc != 0 and ("Vulkan" in err or "exited at start" in err):
+        pytest.skip(f"headless rerun viewer unavailable: {err}")
+    assert rc == 0 and json.loads(out)["episode"] == 2
+    assert Image.open(png).size == (1600, 900) and _busy(Image.open(png)) > 10.0
+    assert rrd.read_bytes() == before  # nothing re-run, nothing rewritten
+    _keep(png, "view-screenshot.png")
