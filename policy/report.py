@@ -128,7 +128,9 @@ def write_tables(path: str | Path, settings: Sequence[dict]) -> Path:
             f"Our numbers: the `{', '.join(data)}` test split; tau selected on validation by "
             f"J = Acc - lambda * Q/E (lambda = {', '.join(sorted({str(m.get('lambda')) for m in settings}))}). "
             "Paper: SCOUT++ with RoBERTa-base (text) and RoBERTa + CLIP late fusion (multimodal). "
-            "Multimodal rows are \"not run\": no multimodal model has been evaluated here.", ""]  # fmt: skip
+            + ("Multimodal rows are \"not run\": no multimodal model has been evaluated here."
+               if not _by_modality(settings, "multimodal") else
+               "Ours (multimodal): the models and image encoders named in each row."), ""]  # fmt: skip
     body = table_ii(settings) + [""] + table_iii(settings) + [""] + table_iv(settings)
     tail = ["", "## Notes", ""] + [f"- {n}" for n in notes] if notes else []
     path = Path(path)
