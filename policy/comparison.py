@@ -55,7 +55,10 @@ def setting_key(m: dict) -> tuple:
 
 def _label(key: tuple) -> str:
     model, protocol, mechanism, policy, oracle = key
-    return f"{model} | {protocol} | {mechanism} | {policy} | {oracle}"
+    return f"{model} / {protocol} / {mechanism} / {policy} / {oracle}"
+
+
+KEY_HEADERS = ("model", "protocol", "mechanism", "policy", "answers")
 
 
 def point_accuracy(m: dict, point: str) -> float:
@@ -80,18 +83,18 @@ def _row(cells: Sequence[str]) -> str:
 
 def _paper_row() -> str:
     p = PAPER["text"]
-    return _row(["paper: RoBERTa-base, text (SCOUT++; the paper's protocol and oracle)",
-                 f"{p['always_act']:.4f}", "—", f"{p['accuracy']:.4f}", "—",
+    return _row(["paper: RoBERTa-base, text", "paper", "rerun", "threshold", "oracle",
+                 "SCOUT++", f"{p['always_act']:.4f}", "—", f"{p['accuracy']:.4f}", "—",
                  f"{p['accuracy']:.4f} (Q/E {p['qe']:.3f}, tau {p['tau']:.2f})"])  # fmt: skip
 
 
 def matched_table(settings: Sequence[dict]) -> list[str]:
     """Per run: accuracy with 95% intervals at matched Q/E and at the selected point."""
     lines = ["## Accuracy at matched question rates (test; 95% file_name-group bootstrap)", "",
-             _row(["setting (model | protocol | mechanism | policy | oracle) | data", *HEADERS]),
-             _row(["---"] * (len(HEADERS) + 1)), _paper_row()]  # fmt: skip
+             _row([*KEY_HEADERS, "data", *HEADERS]),
+             _row(["---"] * (len(HEADERS) + len(KEY_HEADERS) + 1)), _paper_row()]  # fmt: skip
     for m in sorted(settings, key=lambda m: (setting_key(m), str(m.get("data")))):
-        lines.append(_row([f"{_label(setting_key(m))} | {Path(str(m.get('data'))).name}",
+        lines.append(_row([*map(str, setting_key(m)), Path(str(m.get("data"))).name,
                            *_cells(m)]))  # fmt: skip
     return lines
 
@@ -107,7 +110,8 @@ def seed_groups(settings: Sequence[dict]) -> dict[tuple, list[dict]]:
 def seed_table(settings: Sequence[dict]) -> list[str]:
     """Mean +- standard deviation over seeds of each point's accuracy (and the selected Q/E)."""
     lines = ["## Over seeds (mean +- sd of test accuracy; n = runs)", "",
-             _row(["setting", "n", *HEADERS]), _row(["---"] * (len(HEADERS) + 2))]  # fmt: skip
+             _row([*KEY_HEADERS, "n", *HEADERS]),
+             _row(["---"] * (len(HEADERS) + len(KEY_HEADERS) + 1))]  # fmt: skip
     for key, runs in sorted(seed_groups(settings).items(), key=lambda kv: str(kv[0])):
         cells = []
         for point in POINTS:
@@ -116,7 +120,7 @@ def seed_table(settings: Sequence[dict]) -> list[str]:
         qe = np.array([m["qe"] for m in runs])
         edges = sum(m.get("tau_at_grid_edge") == "top" for m in runs)
         cells[-1] += f" (Q/E {qe.mean():.3f}; tau at edge in {edges}/{len(runs)})"
-        lines.append(_row([_label(key), str(len(runs)), *cells]))
+        lines.append(_row([*map(str, key), str(len(runs)), *cells]))
     return lines
 
 
