@@ -99,6 +99,7 @@ class EpisodeRecord:
         elif self.asked and self.question:
             said = self.answer_text if self.answer_text else "(no answer)"
             read = ", ".join(self.answer_slots.values()) if self.answer_slots else self.answer_value
+            read = "call-off" if self.status == "cancelled" else read
             ask = f"ask: {self.question['text']} / {said!r} -> {read}"
         else:
             ask = f"act (margin {_num(self.margin)} >= tau {_num(self.tau)})"
