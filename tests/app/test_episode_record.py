@@ -45,7 +45,9 @@ def test_the_two_older_shapes_load():
     assert old.answer_value == "left" and old.extra == {}
     run = EpisodeRecord.from_dict(LEGACY_RUN)
     assert run.status == "ok" and run.gold_label is None and run.extra == {}
-    assert run.to_dict() == {**LEGACY_RUN, "confidence": None, "schema_version": SCHEMA_VERSION}
+    written = run.to_dict()  # every old key kept; fields added since carry their defaults
+    assert {k: written[k] for k in LEGACY_RUN} == LEGACY_RUN
+    assert written["confidence"] is None and written["schema_version"] == SCHEMA_VERSION
 
 
 @pytest.mark.parametrize(("line", "says"), [
