@@ -64,8 +64,10 @@ def read_person_answer(question, text: str | None) -> Answer:
     return Answer(text, value, dict(reply.slots), reply.cancel, reply.problem)
 
 
-def said_before_acting(question, answer: Answer, final: str) -> str:
-    """What the robot says after the reply, before it acts (or does not)."""
+def said_before_acting(question, answer: Answer, final: str, stated: dict | None = None) -> str:
+    """What the robot says after the reply, before it acts (or does not). ``stated``: slot
+    values the command itself gave ("go back": direction back); a final action that drops one
+    of them, or a value of the reply, is said so, never done silently."""
     if answer.cancel:
         return "OK, I will not do anything."
     plan = f"I will {final}."
@@ -74,7 +76,7 @@ def said_before_acting(question, answer: Answer, final: str) -> str:
     if answer.value is None and not answer.slots:
         why = f" ({answer.problem})" if answer.problem else ""
         return f"I could not use {answer.text.strip()[:80]!r}{why}; {plan}"
-    given = {s: v for s, v in answer.slots.items() if v}
+    given = {**(stated or {}), **{s: v for s, v in answer.slots.items() if v}}
     if answer.value is not None:
         given[question.slot] = answer.value
     attrs = extract_attributes(final)

@@ -33,6 +33,7 @@ from asktoact.episodes.dialogue import (
 )
 from asktoact.episodes.record import EpisodeRecord
 from asktoact.grounding.labels import canonicalize
+from asktoact.grounding.replies import stated_slots
 from asktoact.policy import oracle_answer
 from asktoact.sim.config import RESET_SEED
 from asktoact.sim.render import RenderUnavailable
@@ -250,7 +251,9 @@ class EpisodeRunner:
                                         rerun=lambda text: self._probs(text, frame))  # fmt: skip
         if not decision.asked:
             return resolution.final, [], None
-        return resolution.final, [said_before_acting(decision.question, answer, resolution.final)], None
+        said = said_before_acting(decision.question, answer, resolution.final,
+                                  stated_slots(spec.instruction))  # fmt: skip
+        return resolution.final, [said], None
 
     # ------------------------------------------------------------ logging and records
     def _log_before(self, index, spec, decision, answer, final, frame) -> None:
