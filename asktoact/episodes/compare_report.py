@@ -3,6 +3,7 @@ reliability diagram per run (see :mod:`asktoact.episodes.compare` for what is co
 
 from __future__ import annotations
 
+import textwrap
 from collections import Counter
 from pathlib import Path
 
@@ -119,8 +120,12 @@ def write_plot(path: Path, runs: list[tuple[dict, dict]]) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(runs), figsize=(6.4 * len(runs), 5.0), dpi=120, squeeze=False)
-    for ax, (result, policies) in zip(axes[0], runs, strict=True):
+    cols = min(2, len(runs))  # two panels a row, so titles and legends stay readable
+    rows = -(-len(runs) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(6.4 * cols, 5.0 * rows), dpi=120, squeeze=False)
+    for ax in axes.flat[len(runs) :]:
+        ax.set_visible(False)
+    for ax, (result, policies) in zip(axes.flat[: len(runs)], runs, strict=True):
         colours = plt.get_cmap("tab20").colors  # more policies than the default 10 colours
         for k, (name, res) in enumerate(policies.items()):
             qe, acc = res.test.qe(), res.test.accuracy()
@@ -135,7 +140,8 @@ def write_plot(path: Path, runs: list[tuple[dict, dict]]) -> Path:
         ax.set_xlim(0, 1)
         ax.set_xlabel("questions per episode (Q/E), test")
         ax.set_ylabel("accuracy, test")
-        ax.set_title(f"{result['label']} ({result['probs']} probabilities)", fontsize=8)
+        title = textwrap.fill(f"{result['label']} ({result['probs']} probabilities)", 70)
+        ax.set_title(title, fontsize=8)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=6, loc="lower right")
     path.parent.mkdir(parents=True, exist_ok=True)
