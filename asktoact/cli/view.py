@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import sys
 from pathlib import Path
 
@@ -167,6 +168,7 @@ def _serve(args, rec: dict) -> int:
     from asktoact.recording.paths import TIMELINE_EPISODE
     from asktoact.recording.viewer import WebViewerServer
 
+    signal.signal(signal.SIGTERM, _exit_on_sigterm)  # a kill stops the server with us
     fragment = f"#when={TIMELINE_EPISODE}@{rec['_episode']}"
     server = WebViewerServer(args.recording, web_port=args.web_port, grpc_port=args.grpc_port,
                              fragment=fragment)  # fmt: skip
@@ -178,6 +180,10 @@ def _serve(args, rec: dict) -> int:
         except KeyboardInterrupt:
             pass
     return 0
+
+
+def _exit_on_sigterm(signum, frame):
+    raise SystemExit(128 + signum)
 
 
 def _native(args, rec: dict) -> int:
