@@ -13,11 +13,19 @@ into place. The last complete recording wins; a failed one is deleted and is an 
 from __future__ import annotations
 
 import os
+import threading
+import time
 import uuid
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 
 from asktoact.base import ArtifactError
+
+STALL_S = float(os.environ.get("ASKTOACT_RECORDING_STALL_S", "15"))
+"""How long closing a recording waits while the file does not grow. rerun-sdk 0.41's flush and
+disconnect can wait forever once its file-writer thread has died (a full disk), and its exit hook
+waits again; a healthy close keeps writing, so a file that stops growing this long has failed."""
 
 
 def verify_rrd(path: str | Path) -> int:
@@ -67,6 +75,39 @@ class PartFile:
             raise ArtifactError(f"cannot write the recording {self.target}: {why} (a full disk "
                                 "or a failed write); nothing was written there") from None  # fmt: skip
         return self.target
+
+    def wait_for(self, finish: Callable[[], None]) -> None:
+        """Run ``finish`` (rerun's save, or its flush and disconnect) on a worker thread and wait
+        while it runs and the file grows. A close stalled :data:`STALL_S` seconds is a failed write: rerun's
+        exit hook is unregistered (it would block on the dead writer too), the temporary file is
+        deleted and ArtifactError raised."""
+        done, errors = threading.Event(), []
+
+        def run() -> None:
+            try:
+                finish()
+            except BaseException as exc:  # handed to the caller's thread
+                errors.append(exc)
+            finally:
+                done.set()
+
+        threading.Thread(target=run, name="rerun-close", daemon=True).start()
+        size, since = -1, time.monotonic()
+        while not done.wait(0.25):
+            now = self.path.stat().st_size if self.path.exists() else 0
+            if now != size:
+                size, since = now, time.monotonic()
+            elif time.monotonic() - since > STALL_S:
+                import rerun as rr
+
+                rr.unregister_shutdown()
+                self.discard()
+                raise ArtifactError(f"cannot write the recording {self.target}: rerun stopped "
+                                    f"writing it ({size:,} bytes, nothing more for {STALL_S:.0f} "
+                                    "s: a full disk or a failed write); nothing was written "
+                                    "there")  # fmt: skip
+        if errors:
+            raise errors[0]
 
     def discard(self) -> None:
         """Delete the temporary file (idempotent)."""

@@ -46,6 +46,7 @@ os.environ.setdefault("RERUN_ANALYTICS", "false")
 import rerun as rr  # noqa: E402
 import rerun_bindings  # noqa: E402
 
+from asktoact.base import ArtifactError  # noqa: E402
 from asktoact.recording import rows, scene  # noqa: E402
 from asktoact.recording.atomic import PartFile  # noqa: E402
 from asktoact.recording.config import RecordingConfig  # noqa: E402,F401  (re-exported)
@@ -157,7 +158,12 @@ class Recorder(SceneLogging):
         """Open the file sink (the one write path of a file-only recording) with the blueprint,
         framed on the house when no focus was given; the buffered stream goes into it."""
         focus = self.config.focus if self.config.focus is not None else self.bounds
-        self.stream.save(str(self.part.path), default_blueprint=blueprint(focus))
+        bp = blueprint(focus)  # the buffered stream drains into the file: bounded like close
+        try:
+            self.part.wait_for(lambda: self.stream.save(str(self.part.path), default_blueprint=bp))
+        except ArtifactError:
+            self.closed = True  # the stream is stuck on a dead writer: close() must not touch it
+            raise
         self.saved = True
 
     def close(self) -> None:
@@ -181,6 +187,13 @@ class Recorder(SceneLogging):
                   "(an existing file there is left as it was)", file=sys.stderr)  # fmt: skip
             self.stream.disconnect()
             return
+        if self.part is None:
+            self._finish_stream()
+            return
+        self.part.wait_for(self._finish_stream)  # a stalled write (full disk) is an error
+        self.part.commit()  # read back whole, then renamed over the target; else an error
+
+    def _finish_stream(self) -> None:
         try:
             self.stream.flush()
         except RuntimeError as exc:  # a viewer closed or unreachable: the file still completes
@@ -189,8 +202,6 @@ class Recorder(SceneLogging):
             self.stream.disconnect()
         else:  # drops only the file-like sink of the tee, the streaming ones stay live
             rerun_bindings.finalize_deferred_sinks(recording=self.stream.to_native())
-        if self.part is not None:
-            self.part.commit()  # read back whole, then renamed over the target; else an error
 
     def __enter__(self) -> Recorder:
         return self

@@ -40,7 +40,9 @@ print("written")
 
 
 def _write(path: Path, limit: int = 0, n: int = 12, tag: str = "run") -> subprocess.Popen:
-    env = dict(os.environ, RERUN_ANALYTICS="false")
+    # rerun-sdk 0.41 can block for ever after a failed write; the recorder gives up when the
+    # file stops growing (ASKTOACT_RECORDING_STALL_S, 15 s by default; 3 s here)
+    env = dict(os.environ, RERUN_ANALYTICS="false", ASKTOACT_RECORDING_STALL_S="3")
     return subprocess.Popen([sys.executable, "-c", WRITER, str(path), str(limit), str(n), tag],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)  # fmt: skip
 
@@ -73,15 +75,16 @@ def one_episode(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="module")
 def base_size(one_episode) -> int:
-    """Bytes of a one-episode recording (the static house comes first): the file-size limit of
-    a failing run is set past it, so the write fails midway through the episodes (a limit hit
-    while rerun drains its start-up buffer in ``save`` can block inside rerun-sdk 0.41)."""
+    """Bytes of a one-episode recording (the static house comes first): a file-size limit below
+    it fails while rerun drains its start-up buffer into the file, one past it midway."""
     return one_episode.stat().st_size
 
 
-def test_a_write_failure_midway_is_an_error_and_leaves_no_file(tmp_path, base_size):
+@pytest.mark.parametrize("where", ["at the first episode", "midway"])
+def test_a_write_failure_is_an_error_and_leaves_no_file(tmp_path, base_size, where):
     target = tmp_path / "demo.rrd"
-    proc = _write(target, limit=base_size + 30_000, n=40)
+    limit = base_size // 4 if where == "at the first episode" else base_size + 30_000
+    proc = _write(target, limit=limit, n=40)
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 2, (out, err)
     assert "cannot write the recording" in err and str(target) in err
