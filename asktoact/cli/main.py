@@ -26,6 +26,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "asktoact.cli.predict",  # predict
     "asktoact.cli.evaluate",  # eval (offline Ask-to-Act evaluation)
     "asktoact.cli.eval_report",  # eval-report
+    "asktoact.cli.sweep",  # sweep (one eval per grid cell, local processes or Ray)
     "asktoact.cli.compare",  # compare-policies (every ask policy on the stored episodes)
     "asktoact.cli.sim",  # sim run | render | worlds | reenact
     "asktoact.cli.eval_exec",  # eval-exec (execution-level evaluation)

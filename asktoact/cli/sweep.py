@@ -1,0 +1,87 @@
+"""``ask-to-act sweep``: one ``eval`` per cell of seeds x models x mechanisms x policies x lambda,
+on local processes (default) or on Ray (``--ray``, or ``RAY_ADDRESS`` set), with one combined
+report. Finished cells are kept, so rerunning an interrupted sweep computes only the rest."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from asktoact.base import AskToActError
+from asktoact.cli.args import check_output, nonneg_float, positive_int, seed_int
+from asktoact.cli.live import say
+from asktoact.policy.ask import ASK_POLICIES
+from asktoact.policy.mechanisms import MECHANISMS
+
+
+def _list(cast, choices=None):
+    """A comma-separated list option whose items are checked by ``cast`` (and ``choices``)."""
+
+    def parse(text: str) -> tuple:
+        items = tuple(cast(x.strip()) for x in text.split(",") if x.strip())
+        bad = [x for x in items if choices is not None and x not in choices]
+        if not items or bad:
+            raise argparse.ArgumentTypeError(
+                f"a comma-separated list{' of ' + ', '.join(choices) if choices else ''} "
+                f"expected, got {text!r}"
+            )
+        return items
+
+    return parse
+
+
+def register(subparsers) -> None:
+    """Add the ``sweep`` parser."""
+    from asktoact.episodes.sweep import SweepConfig
+
+    d = SweepConfig.__dataclass_fields__
+    p = subparsers.add_parser("sweep", help="one eval per cell of a grid, one combined report")
+    p.add_argument("--models", required=True, type=_list(str), metavar="DIR[,DIR...]",
+                   help="trained model folders")  # fmt: skip
+    p.add_argument("--data", default=d["data"].default, help="a dataset folder, or 'embedded'")
+    p.add_argument("--split", default=d["split"].default, help="the split each eval reports")
+    p.add_argument("--seeds", type=_list(seed_int), default=d["seeds"].default, metavar="N[,N...]")
+    p.add_argument("--mechanisms", type=_list(str, MECHANISMS), default=d["mechanisms"].default,
+                   metavar="M[,M...]", help=f"of {', '.join(MECHANISMS)}")  # fmt: skip
+    p.add_argument("--policies", type=_list(str, tuple(ASK_POLICIES)),
+                   default=d["policies"].default, metavar="P[,P...]",
+                   help=f"of {', '.join(ASK_POLICIES)}")  # fmt: skip
+    p.add_argument("--lambdas", type=_list(nonneg_float), default=d["lambdas"].default,
+                   metavar="L[,L...]", help="interaction penalties of J = Acc - lambda * Q/E")  # fmt: skip
+    p.add_argument("--workers", type=positive_int, default=d["workers"].default,
+                   help="local worker processes (ignored on Ray)")  # fmt: skip
+    p.add_argument("--ray", action="store_true",
+                   help="run the cells on Ray (a cluster at $RAY_ADDRESS, else a local instance)")  # fmt: skip
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="folder of the cells and the combined report (rerun to resume)")  # fmt: skip
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run (or resume) the sweep and print one line per cell."""
+    from asktoact.episodes.parallel import backend, use_ray
+    from asktoact.episodes.sweep import SweepConfig, run_sweep
+
+    check_output(args.out, folder=True)
+    if args.ray:
+        use_ray()
+    cfg = SweepConfig(models=args.models, data=args.data, split=args.split, seeds=args.seeds,
+                      mechanisms=args.mechanisms, policies=args.policies, lambdas=args.lambdas,
+                      workers=args.workers)  # fmt: skip
+    if not args.quiet:
+        say(f"sweep on {backend()}: {args.out}")
+    summary = run_sweep(cfg, args.out, progress=not args.quiet)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        for row in summary["rows"]:
+            acc, qe = row["accuracy"], row["qe"]
+            if acc is None or qe is None:
+                raise AskToActError(f"cell {row['cell']}: no accuracy in its metrics.json")
+            print(f"{row['cell']}  accuracy {acc:.4f}  Q/E {qe:.3f}  tau {row['tau']}")
+    say(f"{summary['computed']} cells computed, {summary['reused']} reused, "
+        f"{summary['wall_seconds']:.1f} s on {summary['backend']}; wrote {args.out}/sweep.json, "
+        "sweep.md, tables.md, fig2.png")  # fmt: skip
+    return 0
