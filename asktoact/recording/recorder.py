@@ -187,11 +187,12 @@ class Recorder(SceneLogging):
                   "(an existing file there is left as it was)", file=sys.stderr)  # fmt: skip
             self.stream.disconnect()
             return
-        if self.part is None:
+        if self.part is None or not self.file_only:  # a viewer's stream may rightly take time
             self._finish_stream()
-            return
-        self.part.wait_for(self._finish_stream)  # a stalled write (full disk) is an error
-        self.part.commit()  # read back whole, then renamed over the target; else an error
+        else:
+            self.part.wait_for(self._finish_stream)  # a stalled write (full disk) is an error
+        if self.part is not None:
+            self.part.commit()  # read back whole, then renamed over the target; else an error
 
     def _finish_stream(self) -> None:
         try:
