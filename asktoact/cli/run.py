@@ -30,7 +30,7 @@ def _moved_episodes(text: str) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``run``."""
-    from asktoact.episodes.runner import ANSWER_SOURCES
+    from asktoact.episodes.answers import ANSWER_SOURCES
     from asktoact.grounding.data import SPLITS
 
     run = sub.add_parser(
@@ -64,8 +64,9 @@ def run_episodes(args: argparse.Namespace) -> int:
     """Run the episodes, print the summary as JSON, write the records and the summary."""
     from tqdm import tqdm
 
+    from asktoact.episodes.answers import ANSWER_SOURCES
     from asktoact.episodes.record import EPISODES_FILE
-    from asktoact.episodes.runner import ANSWER_SOURCES, specs_from_rows
+    from asktoact.episodes.runner import specs_from_rows
     from asktoact.episodes.session import open_session, run_summary, session_settings
     from asktoact.grounding.data import load_split
 

@@ -15,17 +15,23 @@ a Rerun recording through :class:`~asktoact.recording.recorder.Recorder`.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
 
+from asktoact.episodes.answers import (  # noqa: F401  (the answer sources, re-exported)
+    ANSWER_SOURCES,
+    KeyboardAnswers,
+    OracleAnswers,
+    ScriptedAnswers,
+    parse_person_answer,
+)
 from asktoact.episodes.dialogue import (
     CANCELLED,
     NO_ACTION,
     REJECTED,
     Answer,
-    read_person_answer,
     refuses,
     rejected_words,
     said_before_acting,
@@ -34,7 +40,6 @@ from asktoact.episodes.dialogue import (
 from asktoact.episodes.record import EpisodeRecord
 from asktoact.grounding.labels import canonicalize
 from asktoact.grounding.replies import stated_slots
-from asktoact.policy import oracle_answer
 from asktoact.sim.config import RESET_SEED
 from asktoact.sim.render import RenderUnavailable
 
@@ -52,67 +57,6 @@ class EpisodeSpec:
     def __post_init__(self):
         if not isinstance(self.instruction, str) or not self.instruction.strip():
             raise ValueError("an episode needs a non-empty instruction")
-
-
-# ---------------------------------------------------------------- answer sources
-
-
-class OracleAnswers:
-    """The gold label answers (policy.oracle_answer); needs ``gold_label`` on every episode."""
-
-    name = "oracle"
-
-    def answer(self, question, spec: EpisodeSpec) -> Answer:
-        """The oracle's slot value, as text and value."""
-        if spec.gold_label is None:
-            return Answer(None, None)
-        value = oracle_answer(question, spec.gold_label)
-        return Answer(value, value)
-
-
-class ScriptedAnswers:
-    """The episode's own scripted words, read through the grammar like a person's reply."""
-
-    name = "scripted"
-
-    def answer(self, question, spec: EpisodeSpec) -> Answer:
-        """The scripted text for the asked slot (or the one text), parsed into a slot value."""
-        text = spec.answer.get(question.slot) if isinstance(spec.answer, dict) else spec.answer
-        return read_person_answer(question, text)
-
-
-class KeyboardAnswers:
-    """A person at the keyboard: the question is printed, the reply read from ``read``."""
-
-    name = "person"
-
-    def __init__(self, read: Callable[[str], str] = input, write: Callable[[str], None] = print):
-        self.read, self.write = read, write
-
-    def answer(self, question, spec: EpisodeSpec) -> Answer:
-        """Ask in words, read one line (end of input is no answer), parse it."""
-        try:
-            text = self.read(f"robot: {question.text}\nyou> ")
-        except EOFError:
-            return Answer(None, None)
-        return read_person_answer(question, text)
-
-    def tell(self, words: str) -> None:
-        """What the robot says back (its plan, or why it will not act)."""
-        self.write(f"robot: {words}")
-
-
-ANSWER_SOURCES: dict[str, type] = {
-    "oracle": OracleAnswers,
-    "scripted": ScriptedAnswers,
-    "person": KeyboardAnswers,
-}
-
-
-def parse_person_answer(question, text: str | None) -> str | None:
-    """A free-text reply -> the asked slot's value (``"about two feet"`` -> ``"2 feet"``), or
-    None (:func:`~asktoact.episodes.dialogue.read_person_answer` reads the whole reply)."""
-    return read_person_answer(question, text).value
 
 
 # ---------------------------------------------------------------- results
