@@ -16,6 +16,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from asktoact.cli.args import positive_int
 from asktoact.cli.options import SCOUT_ROOT_HELP, scout_root_of
 
 
@@ -23,9 +24,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``ask-to-act bench exec``."""
     parser.add_argument("--scout-root", default=None, help=SCOUT_ROOT_HELP)
     parser.add_argument("--episodes", type=Path, help="episodes.jsonl to execution-evaluate")
-    parser.add_argument("--workers", type=int, default=2, help="parallel processes (default 2)")
-    parser.add_argument("--size", type=int, default=224, help="frame size (default 224)")
-    parser.add_argument("--trials", type=int, default=None, help="only the first N trials")
+    parser.add_argument(
+        "--workers", type=positive_int, default=2, help="parallel processes (default 2)"
+    )
+    parser.add_argument("--size", type=positive_int, default=224, help="frame size (default 224)")
+    parser.add_argument("--trials", type=positive_int, default=None, help="only the first N trials")
     parser.add_argument("--keep", type=Path, help="keep the frames folder here (else a temp dir)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
