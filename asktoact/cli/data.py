@@ -18,6 +18,7 @@ from asktoact.base import AskToActError
 from asktoact.cli.args import check_output, positive_int, seed_int
 from asktoact.cli.live import say
 from asktoact.cli.options import SCOUT_ROOT_HELP, add_config_options, scout_root_of
+from asktoact.episodes.parallel import RAY_HELP, use_ray
 from asktoact.grounding.data import DEFAULT_SEED, write_splits
 from asktoact.grounding.scout import GROUP_KEYS, SCOUT_ROOT_ENV
 
@@ -80,6 +81,7 @@ def _register_frames(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--quiet", action="store_true", help=QUIET_HELP)
     p.add_argument("--embedded", action="store_true",
                    help="render the embedded dataset's rows (no corpus needed)")  # fmt: skip
+    p.add_argument("--ray", action="store_true", help=RAY_HELP)
     p.set_defaults(func=run_frames)
 
 
@@ -122,6 +124,8 @@ def run_frames(args: argparse.Namespace) -> int:
     """Re-enact the trials and print the summary."""
     from asktoact.episodes.reenact import ReenactConfig, format_summary, reenact_all
 
+    if getattr(args, "ray", False):
+        use_ray()
     if getattr(args, "embedded", False):
         return run_embedded_frames(args)
 

@@ -10,6 +10,7 @@ from asktoact.base import AskToActError
 from asktoact.cli.args import check_output, positive_int
 from asktoact.cli.live import say
 from asktoact.cli.options import SCOUT_ROOT_HELP, scout_root_of
+from asktoact.episodes.parallel import RAY_HELP, use_ray
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -28,6 +29,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--workers", type=positive_int, default=2, help="parallel processes (default 2)")
     p.add_argument("--limit", type=positive_int, default=None, help="only the first N episodes")
     p.add_argument("--quiet", action="store_true", help="no progress bar or notes on stderr")
+    p.add_argument("--ray", action="store_true", help=RAY_HELP)
     p.set_defaults(func=run_eval_exec)
 
 
@@ -37,6 +39,8 @@ def run_eval_exec(args: argparse.Namespace) -> int:
 
     if args.workers < 1:
         raise AskToActError("--workers must be at least 1")
+    if args.ray:
+        use_ray()
     check_output(args.out, folder=True)
     summary = evaluate_episodes(
         args.episodes, scout_root_of(args), args.out, ExecEvalConfig(),

@@ -10,6 +10,7 @@ import json
 from asktoact.base import AskToActError
 from asktoact.cli.args import check_output, nonneg_float, positive_int, seed_int
 from asktoact.cli.live import say
+from asktoact.episodes.parallel import RAY_HELP
 from asktoact.policy.ask import ASK_POLICIES
 from asktoact.policy.mechanisms import MECHANISMS
 
@@ -50,8 +51,7 @@ def register(subparsers) -> None:
                    metavar="L[,L...]", help="interaction penalties of J = Acc - lambda * Q/E")  # fmt: skip
     p.add_argument("--workers", type=positive_int, default=d["workers"].default,
                    help="local worker processes (ignored on Ray)")  # fmt: skip
-    p.add_argument("--ray", action="store_true",
-                   help="run the cells on Ray (a cluster at $RAY_ADDRESS, else a local instance)")  # fmt: skip
+    p.add_argument("--ray", action="store_true", help=RAY_HELP)
     p.add_argument("--out", required=True, metavar="DIR",
                    help="folder of the cells and the combined report (rerun to resume)")  # fmt: skip
     p.add_argument("--quiet", action="store_true", help="no progress bar")

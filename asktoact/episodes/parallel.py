@@ -16,6 +16,9 @@ from collections.abc import Callable, Sequence
 from asktoact.base import AskToActError
 
 _FORCED: str | None = None  # "ray" once use_ray() was called
+RAY_HELP = (
+    "run on Ray: the cluster at $RAY_ADDRESS, else a local instance (pip install -e '.[scale]')"
+)
 
 
 def use_ray(on: bool = True) -> None:
