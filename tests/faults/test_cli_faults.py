@@ -20,6 +20,7 @@ WRITERS = {
     "eval": (["eval", "--model", "m", "--out"], "dir"),
     "eval-report": (["eval-report", "run1", "--out"], "dir"),
     "compare-policies": (["compare-policies", "--runs", "run1", "--out"], "dir"),
+    "sweep": (["sweep", "--models", "m", "--out"], "dir"),
     "run --out": (["run", "--model", "m", "--out"], "dir"),
     "run --record": (["run", "--model", "m", "--record"], "rrd"),
     "demo --record": (["demo", "--record"], "rrd"),
