@@ -33,15 +33,18 @@ WRITERS = {
     "sim reenact": (["sim", "reenact", "--trial", "p1.01_main1", "--out"], "dir"),
     "eval-exec": (["eval-exec", "--episodes", "e.jsonl", "--out"], "dir"),
     "view --screenshot": (["view", "r.rrd", "--screenshot"], "png"),
+    "view --video": (["view", "r.rrd", "--video"], "mp4"),
+    "data frame-encoder": (["data", "frame-encoder", "--out"], "safetensors"),
 }
+SUPPRESSED = {("sim", "render", "--out")}  # a hidden alias that only says to use --png
 
 
 def _bad_paths(tmp_path: Path, kind: str) -> dict[str, str]:
     blocker = tmp_path / "a-file"
     blocker.write_text("in the way")
-    folder = tmp_path / "a-folder.png" if kind == "png" else tmp_path / "a-folder.rrd"
+    folder = tmp_path / f"a-folder.{kind}"
     folder.mkdir()
-    name = {"dir": "out", "rrd": "x.rrd", "png": "x.png"}[kind]
+    name = "out" if kind == "dir" else f"x.{kind}"
     bad = {"under a file": str(blocker / name)}
     bad["a file, not a folder" if kind == "dir" else "a folder, not a file"] = (
         str(blocker) if kind == "dir" else str(folder)
@@ -107,3 +110,34 @@ def test_numeric_options_are_range_checked(argv, tmp_path, monkeypatch, capsys):
     err = capsys.readouterr().err
     assert "error: argument" in err and "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
+
+
+OUTPUT_OPTIONS = ("--out", "--record", "--screenshot", "--png", "--video", "--save-frames")
+
+
+def _writer_options(parser, prefix=()) -> set[tuple[str, ...]]:
+    """(command words..., option) of every output option in the parser tree."""
+    import argparse
+
+    found = set()
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                found |= _writer_options(sub, (*prefix, name))
+        for flag in action.option_strings:
+            if flag in OUTPUT_OPTIONS:
+                found.add((*prefix, flag))
+    return found
+
+
+def test_every_output_option_is_in_the_fault_table():
+    from asktoact.cli.main import build_parser
+
+    covered = set()
+    for argv, _ in WRITERS.values():
+        words = [a for a in argv if not a.startswith("-")]
+        for flag in OUTPUT_OPTIONS:
+            if flag in argv:
+                covered |= {(*words[:i], flag) for i in range(1, len(words) + 1)}
+    missing = sorted(_writer_options(build_parser()) - covered - SUPPRESSED)
+    assert not missing, f"output options without a bad-path test: {missing}"
