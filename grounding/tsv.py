@@ -80,3 +80,30 @@ def read_tsv(
         return None
     rows = [(reader.line_num, row) for row in reader]
     return columns, rows
+
+
+SKIP_REASONS = (
+    "no_image",  # no iSCOUT IMAGE at or before the command (the paper's file-name filter)
+    "no_antecedent",  # a translation whose antecedent id is not in the file
+    "no_instruction",  # its commander text is empty
+    "malformed_rows",  # too few fields, or no id / stream
+    "malformed_files",  # no "id" header: the whole file is skipped
+    "missing_columns",  # a needed column is not in the header: the whole file is skipped
+    "rows_in_skipped_files",  # data lines of the files above
+    "unreadable_files",
+    "trials_without_images",  # no iSCOUT file or no IMAGE row: every row of the trial is no_image
+    "non_utf8_lines",  # read as Windows-1252 (kept, counted)
+    "nul_bytes",  # lines with NUL bytes removed (kept, counted)
+)
+"""Every reason a row, file or trial is skipped or altered, as ``stats.json`` reports them."""
+
+
+def format_skips(stats: dict) -> list[str]:
+    """One line per reason with a non-zero count and its first examples (for stderr)."""
+    examples = stats.get("skipped_examples", {})
+    lines = []
+    for reason, n in stats.get("skipped", {}).items():
+        if n:
+            where = "; ".join(examples.get(reason, []))
+            lines.append(f"skipped {reason}: {n:,}" + (f" (e.g. {where})" if where else ""))
+    return lines
