@@ -119,7 +119,7 @@ def normalize_text(text: object) -> str:
 def normalize_place(name: str) -> str:
     """Canonical spelling of a place or landmark ("the Conf room" -> "conference room")."""
     t = normalize_text(name)
-    t = re.sub(r"^(?:the|a|an)\s+", "", t)
+    t = re.sub(r"^(?:(?:the|a|an)\s+)+", "", t)  # "the the turn": every leading article
     t = re.sub(r"\s*-\s*", " - ", t)
     t = re.sub(r"\bconf\b(?:\s+room)?", "conference room", t)
     return t
