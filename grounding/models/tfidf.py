@@ -51,7 +51,9 @@ class TfidfConfig:
     # core, every row; both minimise the same objective (docs/grounding.md, "Training time")
     solver: str = "fast"
     tol: float = 1e-4  # stop when no gradient component of the mean loss exceeds this (sklearn's)
-    threads: int = 0  # torch CPU threads for the fast solver (0 = torch's default: every core)
+    # torch CPU threads for the fast solver (0 = torch's default, every core). One: on a shared
+    # or busy machine (parallel sweeps, other jobs) two threads ran 3x slower than one
+    threads: int = 1
 
     def __post_init__(self):
         self.word_ngrams = tuple(int(x) for x in self.word_ngrams)
