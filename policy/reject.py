@@ -22,7 +22,7 @@ from __future__ import annotations
 import json
 import re
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -47,7 +47,8 @@ def _grammar_words() -> frozenset:
     return frozenset({*DIRECTION_WORDS, *LENGTH_UNITS, *COMPASS, *UNITS_WORDS, *TENS_WORDS,
                       "hundred", "half", "quarter", "degree", "degrees", "turn", "rotate", "spin",
                       "face", "move", "go", "drive", "head", "back", "up", "into", "through",
-                      "send", "take", "image", "photo", "picture", "stop", "cancel", "bit",
+                      "send", "take", "image", "photo", "photograph", "picture", "pic",
+                      "snap", "stop", "cancel", "bit",
                       "little", "touch", "tad", "slightly", "more", "further", "ahead"})  # fmt: skip
 
 
@@ -106,6 +107,11 @@ class RejectOption:
         if known < 1.0 and top1 < self.min_top1:
             return f"unknown words and a top-1 probability {top1:.2f} below {self.min_top1:.2f}"
         return None
+
+    def knowing(self, names) -> RejectOption:
+        """The same option with the words of ``names`` (the world's places) known too."""
+        extra = {w for name in names for w in words(name)}
+        return replace(self, vocabulary=self.vocabulary | extra)
 
     def refuses(self, probs, instruction: str) -> bool:
         """Whether the command is refused."""

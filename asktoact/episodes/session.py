@@ -74,6 +74,7 @@ def open_session(
     reject = live_reject(model, cfg.policy, cfg.model) if person else None
     if person:  # fill writes a place the command names (or nearly names) into the candidates
         agent = replace(agent, places=world_place_names(env))
+        reject = reject.knowing(agent.places)  # the names of things in its world are known
     runner = EpisodeRunner(model, agent, env, answers, recorder, RunnerConfig(seed=cfg.seed),
                            reject=reject)  # fmt: skip
     return runner, start
