@@ -191,10 +191,12 @@ def stated_place(instruction: object, known_targets) -> dict[str, str]:
     if len(actions) != 1 or actions[0].kind != "goto" or not actions[0].target:
         return {}
     a, known = actions[0], set(known_targets)
-    if a.target in known:
-        name = a.target
+    target = re.sub(r"^(?:over|on|back|down|up|around)\s+(?:to|into|towards?)\s+(?:the\s+)?", "",
+                    a.target)  # "head over to the foyer"  # fmt: skip
+    if target in known:
+        name = target
     else:
-        close = difflib.get_close_matches(a.target, sorted(known), n=1, cutoff=0.86)
+        close = difflib.get_close_matches(target, sorted(known), n=1, cutoff=0.86)
         if not close:
             return {}
         name = close[0]

@@ -77,3 +77,13 @@ def test_read_reply_never_raises(text, slot):
 def test_a_yes_no_question_still_reads_another_slots_value():
     reply = read_reply("three metres", "image", ("yes", "no"), yes_no=True)
     assert reply.slots == {"distance": "3 meters"} and not reply.cancel
+
+
+def test_stated_place_reads_the_worlds_names_and_near_misses_only():
+    from asktoact.grounding.replies import stated_place
+
+    names = {"foyer", "kitchen", "tv room"}
+    assert stated_place("head over to the foyer", names) == {"target": "foyer"}
+    assert stated_place("go into the kitchn", names) == {"target": "kitchen", "traversal": "into"}
+    assert stated_place("move into the dragon room", names) == {}
+    assert stated_place("turn left and go to the kitchen", names) == {}
