@@ -343,6 +343,11 @@ def summarize_results(results: list[dict], cfg: ExecEvalConfig) -> dict:
     for name, key in POLICIES.items():
         stats = _policy_stats(rows, key)
         stats["gold_ok_rows"] = _policy_stats(gold_ok, key)
+        stats["gold_ok_rows"]["by_kind"] = {
+            k: _policy_stats([r for r in gold_ok if r["kind"] == k], key)
+            for k in KINDS
+            if any(r["kind"] == k for r in gold_ok)
+        }
         stats["by_kind"] = {
             k: _policy_stats([r for r in rows if r["kind"] == k], key)
             for k in KINDS
