@@ -11,7 +11,7 @@ dialogue files. Per fraction it times, as separate ``ask-to-act`` processes: ``d
 ``eval-exec`` on the eval's episodes with those frames. ``--reuse-frames`` takes the 100% frames
 from an existing build (its summary.json wall time) instead of re-rendering 277 trials. The sweep
 runs 4 cells (prune/rerun x threshold/learned) of the smallest fraction's model at each worker
-count. Every step's time is kept in WORK/timings.json; a rerun skips the steps already timed, so
+count and on a local Ray instance. Every step's time is kept in WORK/timings.json; a rerun skips the steps already timed, so
 an interrupted run resumes. The machine's 1-minute load is recorded beside each step.
 """
 
@@ -107,16 +107,17 @@ def pipeline(t: Timer, root: Path, work: Path, f: float, reuse_frames: Path | No
                            "--workers", "2", "--quiet"])  # fmt: skip
 
 
-def sweeps(t: Timer, work: Path, tag: str, workers: tuple[int, ...]) -> None:
+def sweeps(t: Timer, work: Path, tag: str, workers: tuple[str, ...]) -> None:
     """The same 4-cell sweep at each worker count (fresh output folder each time)."""
-    for w in workers:
+    for w in workers:  # "ray": a local Ray instance (ray.init() sizes it to the machine)
+        how = ["--ray"] if w == "ray" else ["--workers", w]
         t.run(f"sweep@{w}", ["ask-to-act", "sweep", "--models", str(work / f"model_{tag}"),
                              "--data", str(work / f"data_{tag}"), "--mechanisms", "prune,rerun",
-                             "--policies", "threshold,learned", "--workers", str(w),
+                             "--policies", "threshold,learned", *how,
                              "--out", str(work / f"sweep_w{w}"), "--quiet"])  # fmt: skip
 
 
-def table(t: Timer, fractions: list[float], workers: tuple[int, ...]) -> str:
+def table(t: Timer, fractions: list[float], workers: tuple[str, ...]) -> str:
     """The markdown tables: steps x fractions, then sweep x workers."""
     steps = [("build", "data build"), ("train", "TF-IDF training (train, fast solver)"),
              ("eval", "eval (prune, threshold)"), ("frames", "data frames --size 224, 2 workers"),
@@ -129,7 +130,8 @@ def table(t: Timer, fractions: list[float], workers: tuple[int, ...]) -> str:
             v = t.times.get(f"{key}@{f:g}")
             cells.append("-" if v is None else f"{v['seconds']:.0f} s" + _load(v))
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
-    lines += ["", "| sweep, 4 cells | " + " | ".join(f"{w} workers" for w in workers) + " |",
+    names = [("local Ray" if w == "ray" else f"{w} workers") for w in workers]
+    lines += ["", "| sweep, 4 cells | " + " | ".join(names) + " |",
               "|---|" + "---:|" * len(workers)]  # fmt: skip
     cells = [t.times.get(f"sweep@{w}") for w in workers]
     lines.append("| wall time | " + " | ".join("-" if v is None else f"{v['seconds']:.0f} s"
@@ -149,7 +151,8 @@ def main() -> int:
     p.add_argument("--work", required=True, type=Path, help="folder for every output")
     p.add_argument("--scout-root", type=Path, default=os.environ.get("SCOUT_ROOT"))
     p.add_argument("--fractions", default="0.25,0.5,1")
-    p.add_argument("--workers", default="1,2,4", help="sweep worker counts")
+    p.add_argument("--workers", default="1,2,4,ray",
+                   help="sweep worker counts, and 'ray' for a local Ray instance")  # fmt: skip
     p.add_argument("--reuse-frames", type=Path, default=None,
                    help="an existing 100%% `data frames --size 224` folder")  # fmt: skip
     p.add_argument("--table-only", action="store_true", help="print the tables, run nothing")
@@ -157,7 +160,9 @@ def main() -> int:
     if args.scout_root is None or not (args.scout_root / DIALOGUE_DIR).is_dir():
         sys.exit("error: --scout-root (or $SCOUT_ROOT) must be the SCOUT corpus root")
     fractions = sorted(float(x) for x in args.fractions.split(","))
-    workers = tuple(int(x) for x in args.workers.split(","))
+    workers = tuple(x.strip() for x in args.workers.split(","))
+    if any(not (w == "ray" or w.isdigit() and int(w) > 0) for w in workers):
+        sys.exit("error: --workers takes positive counts and 'ray', e.g. 1,2,4,ray")
     args.work.mkdir(parents=True, exist_ok=True)
     t = Timer(args.work)
     if not args.table_only:
