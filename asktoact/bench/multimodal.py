@@ -22,14 +22,18 @@ from asktoact.grounding.frame_loader import embed_paths
 from asktoact.grounding.images import read_image
 
 
-def _p50(fn, n: int) -> float:
-    fn(0)  # warm-up
-    times = []
+def _interleaved_p50(fns: dict, n: int) -> dict:
+    """Median ms of each function, called in rotation (one of each per round), so a change in
+    the machine's load during the benchmark affects every condition alike."""
+    times: dict[str, list[float]] = {k: [] for k in fns}
+    for fn in fns.values():
+        fn(0)  # warm-up
     for i in range(n):
-        start = time.perf_counter()
-        fn(i)
-        times.append((time.perf_counter() - start) * 1000.0)
-    return round(statistics.median(times), 2)
+        for name, fn in fns.items():
+            start = time.perf_counter()
+            fn(i)
+            times[name].append((time.perf_counter() - start) * 1000.0)
+    return {name: round(statistics.median(t), 2) for name, t in times.items()}
 
 
 def multimodal_latency(clf, rows: list[dict], repeats: int) -> dict:
@@ -41,10 +45,7 @@ def multimodal_latency(clf, rows: list[dict], repeats: int) -> dict:
     frames = [r["frame"] for r in rows]
     n = min(repeats, len(rows))
     pixels = [read_image(f["path"]) for f in frames[:n]]
-    out = {"latency_text_only_p50_ms": _p50(lambda i: clf.predict_proba([texts[i % n]]), n)}
-    out["latency_uncached_p50_ms"] = _p50(
-        lambda i: clf.predict_proba([texts[i % n]], images=[pixels[i % n]]), n
-    )
+    out: dict = {}
     encoder = getattr(clf, "encoder", None)
     if encoder is not None and encoder.uses_pixels:
         start = time.perf_counter()
@@ -52,8 +53,12 @@ def multimodal_latency(clf, rows: list[dict], repeats: int) -> dict:
         out["embed_set_seconds"] = round(time.perf_counter() - start, 3)
         out["embed_set_from_cache"] = hit
     clf.predict_proba(texts, images=frames)  # every frame's embedding now in memory
-    out["latency_cached_p50_ms"] = _p50(
-        lambda i: clf.predict_proba([texts[i % n]], images=[frames[i % n]]), n
-    )
+    out.update(_interleaved_p50({
+        "latency_text_only_p50_ms": lambda i: clf.predict_proba([texts[i % n]]),
+        "latency_uncached_p50_ms": lambda i: clf.predict_proba([texts[i % n]],
+                                                               images=[pixels[i % n]]),
+        "latency_cached_p50_ms": lambda i: clf.predict_proba([texts[i % n]],
+                                                             images=[frames[i % n]]),
+    }, n))  # fmt: skip
     out["image_encoder"] = getattr(encoder, "spec", None)
     return out
