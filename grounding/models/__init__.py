@@ -68,6 +68,6 @@ def make_model(kind: str, config=None) -> TextClassifier:
 
 def load_model(folder: str | Path) -> TextClassifier:
     """Load a saved model folder; a missing or corrupt folder raises ArtifactError."""
-    manifest = read_manifest(folder)
-    cls, _ = _resolve(manifest["kind"])
+    cls, _ = _resolve(read_manifest(folder, verify=False)["kind"])
+    manifest = read_manifest(folder, cls.required_files(Path(folder)))  # checksums, required files
     return cls.load(Path(folder), manifest)
