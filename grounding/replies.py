@@ -36,6 +36,16 @@ CANCEL = re.compile(
     r"|no(?:pe|ne)?|nah|quit|wait|hold\s+on)(?:\s+(?:please|thanks|thank you))?$"
 )
 """Replies that call the episode off: nothing moves."""
+_CANCEL_ANYWHERE = re.compile(
+    r"\b(?:never\s*mind|forget\s+(?:it|that|about\s+it)|cancel(?:\s+(?:that|it|this|the"
+    r"\s+command|everything))?|abort|call\s+it\s+off|scratch\s+that|don'?t\s+bother"
+    r"|don'?t\s+do\s+(?:it|that|anything)|do\s+nothing)\b"
+)
+"""Call-offs that mean the same inside a longer reply ("actually never mind", "oh forget
+it, I'll do it myself"); the short words ("no", "stop", "wait") call off only on their own."""
+_HEDGE = re.compile(
+    r"^(?:(?:actually|oh|ah|sorry|um+|uh+|er+|hmm+|well|ok(?:ay)?|wait|hey)[\s,.!]+)+"
+)
 _FILLERS = re.compile(
     r"^(?:(?:um+|uh+|er+|hmm+|well|ok(?:ay)?|so|like|please|just|maybe|i think|i'd say|"
     r"i would say|i mean|let'?s say|make it|about|around|roughly|approximately|go|turn|move)"
@@ -135,7 +145,8 @@ def read_reply(
     t = _clean(raw)
     if not t:
         return Reply(raw)
-    if CANCEL.match(t) and not (yes_no and slot == "image" and _yes_no(t) == "no"):
+    calls_off = bool(CANCEL.match(_HEDGE.sub("", t)) or _CANCEL_ANYWHERE.search(t))
+    if calls_off and not (yes_no and slot == "image" and _yes_no(t) == "no"):
         return Reply(raw, cancel=True)
     if yes_no:
         value = _yes_no(t)
