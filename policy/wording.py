@@ -51,7 +51,7 @@ def _amount(what: str, options: Sequence[str], label_a: str, label_b: str) -> st
     if len(options) == 2:
         return f"{head}, {options[0]} or {options[1]}?"
     if len(options) == 1:
-        return f"{head}: {options[0]}, or how far?"
+        return f"Should I {kind}{way} {options[0]}? If not, how far?"
     return f"{head}?"
 
 
