@@ -115,7 +115,10 @@ def angle_value(t: str, *, bare: bool = True) -> str | None:
     if _RIGHT_ANGLE.search(t):
         return "90 degrees"
     found = find_number(t)
-    if found is not None and (bare or re.match(rf"^\s*{_TURN_UNIT}", t[found[2] :])):
+    rest = t[found[2] :] if found is not None else ""
+    if re.match(rf"^\s*({_LENGTH})(?=\W|$)", rest):  # "two meters" is never 2 degrees
+        return None
+    if found is not None and (bare or re.match(rf"^\s*{_TURN_UNIT}", rest)):
         return f"{format_number(found[0])} degrees"
     return "180 degrees" if found is None and _HALF_TURN.search(t) else None
 
@@ -136,8 +139,8 @@ def distance_value(t: str, *, bare: bool = True) -> str | None:
         if value is None:
             continue
         u = re.match(rf"^\s*({_LENGTH})(?=\W|$)", t[m.end() :])
-        if u is None and not bare:
-            continue
+        if u is None and (not bare or re.match(rf"^\s*{_TURN_UNIT}", t[m.end() :])):
+            continue  # "90 degrees" is never 90 feet
         unit, factor = LENGTH_UNITS[u.group(1)] if u else ("feet", 1.0)
         value = round(value * factor, 6)
         return f"{format_number(value)} {unit_word(value, unit)}"

@@ -23,6 +23,8 @@ CANCELLED = "cancelled"
 REJECTED = "rejected"
 """Episode statuses beside the executor's (ok | blocked | timeout | unsupported | unresolved):
 nothing was executed."""
+_ACTION_SLOTS = ("direction", "angle", "distance", "traversal", "target")
+"""Slots that name part of a motion: a reply's value for one of them must show in the action."""
 NO_ACTION = "cancel command"
 """The final label of an episode that does nothing (it parses as the grammar's cancel)."""
 
@@ -81,6 +83,13 @@ def said_before_acting(question, answer: Answer, final: str, stated: dict | None
         given[question.slot] = answer.value
     attrs = extract_attributes(final)
     missed = [f"{s} {v}" for s, v in given.items() if s in attrs and attrs[s] != v]
+    # a value of the reply that the final action has no place for ("two meters" when asked which
+    # way to turn) is said too, never dropped silently
+    missed += [
+        f"{s} {v}"
+        for s, v in answer.slots.items()
+        if v and s in _ACTION_SLOTS and s not in attrs and f"{s} {v}" not in missed
+    ]
     if missed and question.proposed is None:
         return f"I have no action with {', '.join(missed)}; {plan}"
     return f"OK, {plan}"
