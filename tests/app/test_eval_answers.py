@@ -46,10 +46,9 @@ def _rows(split, copies):
 
 
 @pytest.fixture(scope="module")
-def setup(tmp_path_factory, request):
+def setup(tmp_path_factory, module_trial_writer):
     root = tmp_path_factory.mktemp("answers")
-    write_trial = request.getfixturevalue("write_trial")
-    write_trial(root / "corpus", "p9.01_main1", DIALOGUE, ISCOUT)
+    module_trial_writer(root / "corpus", "p9.01_main1", DIALOGUE, ISCOUT)
     built, _ = build_dataset(root / "corpus", progress=False)
     wizard = [r for rows in built.values() for r in rows]
     splits = {"train": _rows("train", 3), "validation": _rows("validation", 2), "test": wizard}
@@ -61,8 +60,10 @@ def setup(tmp_path_factory, request):
 
 
 @pytest.fixture(scope="module")
-def write_trial():
-    from tests.conftest import _write_tsv, DIALOGUE_HEADER, ISCOUT_HEADER  # noqa: F401
+def module_trial_writer():
+    """tests/conftest.py's hand-made SCOUT trial writer, for a module-scoped corpus (the
+    conftest fixture is function-scoped); the same file layout and helpers."""
+    from tests.conftest import DIALOGUE_HEADER, ISCOUT_HEADER, _write_tsv
 
     def write(root, trial, dialogue, iscout):
         rows = [r + ("None",) if len(r) == 7 else r for r in dialogue]
