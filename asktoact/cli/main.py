@@ -44,6 +44,7 @@ def _quiet_environment() -> None:
     os.environ.setdefault("RERUN_ANALYTICS", "false")
     os.environ.setdefault("TOKENIZERS_PARALLELISM", "false")
     os.environ.setdefault("MUJOCO_GL", "egl")
+    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # Ray's usage reporting stays off
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -42,6 +42,7 @@ def _ray():
             "pip install -e '.[scale]'"
         ) from None
     if not ray.is_initialized():
+        os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # no usage report from our runs
         ray.init(address=os.environ.get("RAY_ADDRESS") or None, include_dashboard=False,
                  log_to_driver=False)  # fmt: skip
     return ray

@@ -88,11 +88,12 @@ def test_cli_sweep_prints_one_line_per_cell(setup, tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_local_processes_and_ray_give_the_same_results(setup, tmp_path):
+def test_local_processes_and_ray_give_the_same_results(setup, tmp_path, monkeypatch):
     ray = pytest.importorskip("ray", reason="Ray is the optional extra: pip install -e '.[scale]'")
     cfg = _cfg(setup, mechanisms=("prune", "rerun"), policies=("threshold", "learned"))
     cfg.workers = 2
     run_sweep(cfg, tmp_path / "local", progress=False)
+    monkeypatch.setenv("RAY_USAGE_STATS_ENABLED", "0")  # offline: Ray reports no usage data
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
         parallel.use_ray()
