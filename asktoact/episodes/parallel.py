@@ -64,6 +64,13 @@ def _on_ray(fn: Callable, tasks: Sequence, bar, weight: Callable, on_result: Cal
     return results
 
 
+def _one_thread_each() -> None:
+    """Worker start-up: one BLAS/OpenMP/torch thread per worker process (set before torch is
+    imported there), so ``workers`` processes never oversubscribe the cores."""
+    for name in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        os.environ[name] = "1"
+
+
 def run_tasks(
     fn: Callable,
     tasks: Sequence,
@@ -99,7 +106,9 @@ def run_tasks(
                 bar.update(weight(task))
         else:
             results = [None] * len(tasks)
-            with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+            with ProcessPoolExecutor(
+                workers, mp_context=get_context("spawn"), initializer=_one_thread_each
+            ) as pool:
                 futures = {pool.submit(fn, task): i for i, task in enumerate(tasks)}
                 for future in as_completed(futures):  # saved as they finish, kept in task order
                     i = futures[future]

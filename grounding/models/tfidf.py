@@ -51,9 +51,11 @@ class TfidfConfig:
     # core, every row; both minimise the same objective (docs/grounding.md, "Training time")
     solver: str = "fast"
     tol: float = 1e-4  # stop when no gradient component of the mean loss exceeds this (sklearn's)
-    # torch CPU threads for the fast solver (0 = torch's default, every core). One: on a shared
-    # or busy machine (parallel sweeps, other jobs) two threads ran 3x slower than one
-    threads: int = 1
+    # torch CPU threads for the fast solver (0 = torch's default, every core: 11 s instead of
+    # 22 s on an idle 2-core machine). Workers of the process pool (sweep, eval-exec) get one
+    # thread each (episodes/parallel.py), so processes x threads never oversubscribe the cores;
+    # on a machine busy with other jobs, 1 can be faster (two ran 3x slower than one there)
+    threads: int = 0
 
     def __post_init__(self):
         self.word_ngrams = tuple(int(x) for x in self.word_ngrams)
