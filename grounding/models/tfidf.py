@@ -132,14 +132,8 @@ class TfidfClassifier(TextClassifier):
         lr = LogisticRegression(C=cfg.C, max_iter=cfg.max_iter, tol=cfg.tol, random_state=cfg.seed)
         lr.fit(self._features(texts), y)
         self.n_iter_ = int(lr.n_iter_[0])
-        coef = np.zeros((len(self.classes_), lr.coef_.shape[1]))
-        intercept = np.full(len(self.classes_), -1e9)
-        if len(lr.classes_) == 2 and lr.coef_.shape[0] == 1:  # binary: sklearn keeps one row
-            coef[lr.classes_[1]], intercept[lr.classes_[1]] = lr.coef_[0], lr.intercept_[0]
-            intercept[lr.classes_[0]] = 0.0
-        else:
-            coef[lr.classes_], intercept[lr.classes_] = lr.coef_, lr.intercept_
-        self._coef, self._intercept, self._coef_t = coef, intercept, None
+        self._coef, self._intercept = expand_sklearn(lr, len(self.classes_))
+        self._coef_t = None
         return self
 
     def predict_proba(self, instructions: Sequence[str], images=None) -> np.ndarray:
@@ -190,3 +184,17 @@ class TfidfClassifier(TextClassifier):
         if clf._coef is None or clf._coef.shape != (len(clf.classes_), n_features):
             raise ArtifactError(f"{folder}: TF-IDF weights do not match the vocabulary")
         return clf
+
+
+def expand_sklearn(lr: LogisticRegression, n_classes: int) -> tuple[np.ndarray, np.ndarray]:
+    """(coef (K, F), intercept (K,)) over all ``n_classes`` from a fitted sklearn regression,
+    which keeps rows only for the classes it saw (one row for two classes); an unseen class gets
+    a -1e9 intercept, so its probability is 0."""
+    coef = np.zeros((n_classes, lr.coef_.shape[1]))
+    intercept = np.full(n_classes, -1e9)
+    if len(lr.classes_) == 2 and lr.coef_.shape[0] == 1:  # binary: sklearn keeps one row
+        coef[lr.classes_[1]], intercept[lr.classes_[1]] = lr.coef_[0], lr.intercept_[0]
+        intercept[lr.classes_[0]] = 0.0
+    else:
+        coef[lr.classes_], intercept[lr.classes_] = lr.coef_, lr.intercept_
+    return coef, intercept

@@ -42,7 +42,7 @@ from asktoact.grounding.models.base import (
     softmax,
     write_manifest,
 )
-from asktoact.grounding.models.tfidf import TfidfConfig, _vectorizer
+from asktoact.grounding.models.tfidf import TfidfConfig, _vectorizer, expand_sklearn
 
 WEIGHTS, VOCAB = "weights.safetensors", "vocab.json"
 CONTEXT_FIELDS = ("prev_instruction", "prev_label")
@@ -172,14 +172,8 @@ class TfidfImageClassifier(TextClassifier):
             return self
         lr = LogisticRegression(C=cfg.C, max_iter=cfg.max_iter, random_state=cfg.seed)
         lr.fit(X, y)
-        coef = np.zeros((len(self.classes_), X.shape[1]))
-        intercept = np.full(len(self.classes_), -1e9)
-        if len(lr.classes_) == 2 and lr.coef_.shape[0] == 1:  # binary: sklearn keeps one row
-            coef[lr.classes_[1]], intercept[lr.classes_[1]] = lr.coef_[0], lr.intercept_[0]
-            intercept[lr.classes_[0]] = 0.0
-        else:
-            coef[lr.classes_], intercept[lr.classes_] = lr.coef_, lr.intercept_
-        self._coef, self._intercept, self._coef_t = coef, intercept, None
+        self._coef, self._intercept = expand_sklearn(lr, len(self.classes_))
+        self._coef_t = None
         return self
 
     def predict_proba(self, instructions: Sequence[str], images=None) -> np.ndarray:
