@@ -14,15 +14,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from asktoact.episodes.reenact import (
-    ReenactConfig,
-    _pose,
-    _write_png,
-    action_kind,
-    back_off,
-    summarize,
-    world_of,
-)
+from asktoact.episodes.reenact import ReenactConfig, reenact_step, summarize, world_of
 
 
 def embedded_trials(seed: int = 42) -> dict[str, list[dict]]:
@@ -38,32 +30,18 @@ def embedded_trials(seed: int = 42) -> dict[str, list[dict]]:
 
 def render_trial(trial: str, rows: list[dict], cfg: ReenactConfig, out_dir: str | Path) -> list:
     """Execute one trial's labels in order; one index record (and PNG) per row."""
-    from asktoact.sim import constants as C
     from asktoact.sim.config import SimConfig
     from asktoact.sim.env import make_env
 
     world = world_of(trial)
     env = make_env(world, SimConfig(width=cfg.size, height=cfg.size))
-    records = []
     try:
         env.reset(seed=cfg.seed)
-        for row in rows:
-            rel = f"{trial}/{row['id']}.png"
-            rec = {"id": row["id"], "trial": trial, "world": world, "label": row["label"],
-                   "kind": action_kind(row["label"]), "pose": _pose(env.pose), "room": env.room(),
-                   "frame": None, "file_name": row["file_name"]}  # fmt: skip
-            if cfg.frames and env.renderer.available:
-                _write_png(Path(out_dir) / rel, env.render(C.FRONT_CAMERA))
-                rec["frame"] = rel
-            t0 = time.perf_counter()
-            result = env.execute(row["label"])
-            bad = next((a for a in result.actions if a.status != "ok"), None)
-            if bad is not None and bad.status == "blocked":
-                back_off(env, bad.action)
-            rec.update(status=result.status, reason=bad.reason if bad else "",
-                       end_pose=_pose(result.end_pose), sim_seconds=round(result.sim_seconds, 3),
-                       wall_seconds=round(time.perf_counter() - t0, 4))  # fmt: skip
-            records.append(rec)
+
+        def relpath(row_id: str) -> str:
+            return f"{trial}/{row_id}.png"
+
+        records = [reenact_step(env, world, row, cfg, out_dir, relpath) for row in rows]
     finally:
         env.close()
     return records

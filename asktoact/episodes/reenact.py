@@ -96,22 +96,27 @@ def reenact_trial(
     env = make_env(world, sim_cfg)
     try:
         env.reset(seed=cfg.seed)
-        return [r for r in (_step(env, world, row, cfg, out_dir) for row in steps) if r]
+        return [r for r in (reenact_step(env, world, row, cfg, out_dir) for row in steps) if r]
     finally:
         env.close()
 
 
-def _step(env: Env, world: str, row: dict, cfg: ReenactConfig, out_dir) -> dict | None:
+def reenact_step(
+    env: Env, world: str, row: dict, cfg: ReenactConfig, out_dir, relpath=frame_relpath
+) -> dict | None:
+    """Execute one row's gold label from where the robot is; its index record (command-time
+    pose, room, frame at ``relpath(row["id"])`` under ``out_dir``, status, end pose) when the row
+    is ``in_dataset``, else None. A blocked drive backs off the wall afterwards."""
     pose, room = env.pose, env.room()
     record = None
-    if row["in_dataset"]:
+    if row.get("in_dataset", True):
         record = {
             "id": row["id"], "trial": row["trial"], "world": world, "label": row["label"],
             "kind": action_kind(row["label"]), "pose": round_pose(pose, RECORD_POSE_DECIMALS), "room": room,
             "frame": None, "file_name": row["file_name"],
         }  # fmt: skip
         if cfg.frames and out_dir is not None and env.renderer.available:
-            rel = frame_relpath(row["id"])
+            rel = relpath(row["id"])
             _write_png(Path(out_dir) / rel, env.render(C.FRONT_CAMERA))
             record["frame"] = rel
     t0 = time.perf_counter()
