@@ -14,7 +14,6 @@ import atexit
 import signal
 import socket
 import sys
-import time
 from pathlib import Path
 
 from asktoact.base import AskToActError
@@ -131,10 +130,7 @@ def finish(runner, path: str | None, web=None) -> None:
     if web is not None:
         say(f"serving {web.url} until Ctrl-C")
         try:
-            while web.process is not None and web.process.alive():
-                time.sleep(0.5)
-        except KeyboardInterrupt:
-            pass
+            web.serve_until_interrupted()
         finally:
             web.stop()
             say("stopped serving")

@@ -163,7 +163,6 @@ def _screenshot(args, rec: dict) -> int:
 
 
 def _serve(args, rec: dict) -> int:
-    import time
 
     from asktoact.recording.paths import TIMELINE_EPISODE
     from asktoact.recording.viewer import WebViewerServer
@@ -174,11 +173,7 @@ def _serve(args, rec: dict) -> int:
                              fragment=fragment)  # fmt: skip
     with server:
         _say(f"web viewer: {server.url}\nserving {args.recording} until Ctrl-C")
-        try:
-            while server.process is not None and server.process.alive():
-                time.sleep(0.5)
-        except KeyboardInterrupt:
-            pass
+        server.serve_until_interrupted()
     return 0
 
 

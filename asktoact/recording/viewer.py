@@ -163,6 +163,14 @@ class WebViewerServer:
             self.process.stop()
             self.process = None
 
+    def serve_until_interrupted(self) -> None:
+        """Block while the server runs; Ctrl-C (or the server exiting) returns."""
+        try:
+            while self.process is not None and self.process.alive():
+                time.sleep(0.5)
+        except KeyboardInterrupt:
+            pass
+
     def __enter__(self) -> WebViewerServer:
         return self.start()
 
