@@ -30,3 +30,24 @@ def write_trial():
         _write_tsv(root / f"data/iSCOUT/tab-delimited/{trial}_iscout.txt", ISCOUT_HEADER, iscout)
 
     return write
+
+
+@pytest.fixture(scope="session")
+def save_tiny_bert():
+    """``save(folder, words, hidden=, layers=, intermediate=, positions=)``: a random BERT with
+    a WordPiece vocabulary of ``words`` saved to ``folder`` (seeded), for transformer tests that
+    must run offline."""
+    torch = pytest.importorskip("torch")
+    from transformers import BertConfig, BertModel, BertTokenizer
+
+    def save(folder, words, *, hidden: int, layers: int, intermediate: int, positions: int) -> str:
+        vocab = ["[PAD]", "[UNK]", "[CLS]", "[SEP]", "[MASK]", *sorted(set(words))]
+        BertTokenizer(vocab={w: i for i, w in enumerate(vocab)}).save_pretrained(folder)
+        torch.manual_seed(0)
+        config = BertConfig(vocab_size=len(vocab), hidden_size=hidden, num_hidden_layers=layers,
+                            num_attention_heads=2, intermediate_size=intermediate,
+                            max_position_embeddings=positions)  # fmt: skip
+        BertModel(config).save_pretrained(folder)
+        return str(folder)
+
+    return save

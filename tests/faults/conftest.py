@@ -41,19 +41,10 @@ def tfidf_model():
 
 
 @pytest.fixture(scope="session")
-def tiny_bert(tmp_path_factory) -> str:
+def tiny_bert(tmp_path_factory, save_tiny_bert) -> str:
     """A 1-layer, 16-wide random BERT with a WordPiece vocabulary of the test words."""
-    torch = pytest.importorskip("torch")
-    from transformers import BertConfig, BertModel, BertTokenizer
-
     folder = tmp_path_factory.mktemp("faults-tinybert")
-    vocab = ["[PAD]", "[UNK]", "[CLS]", "[SEP]", "[MASK]", *sorted(set(WORDS))]
-    BertTokenizer(vocab={w: i for i, w in enumerate(vocab)}).save_pretrained(folder)
-    torch.manual_seed(0)
-    config = BertConfig(vocab_size=len(vocab), hidden_size=16, num_hidden_layers=1,
-                        num_attention_heads=2, intermediate_size=20, max_position_embeddings=32)  # fmt: skip
-    BertModel(config).save_pretrained(folder)
-    return str(folder)
+    return save_tiny_bert(folder, WORDS, hidden=16, layers=1, intermediate=20, positions=32)
 
 
 @pytest.fixture(scope="session")

@@ -34,18 +34,10 @@ WORDS = (
 
 
 @pytest.fixture(scope="module")
-def tiny_model(tmp_path_factory):
+def tiny_model(tmp_path_factory, save_tiny_bert):
     """A 2-layer, 32-wide random BERT with a WordPiece vocabulary of the test words."""
-    from transformers import BertConfig, BertModel, BertTokenizer
-
     folder = tmp_path_factory.mktemp("tinybert")
-    vocab = ["[PAD]", "[UNK]", "[CLS]", "[SEP]", "[MASK]", *sorted(set(WORDS))]
-    BertTokenizer(vocab={w: i for i, w in enumerate(vocab)}).save_pretrained(folder)
-    torch.manual_seed(0)
-    config = BertConfig(vocab_size=len(vocab), hidden_size=32, num_hidden_layers=2,
-                        num_attention_heads=2, intermediate_size=37, max_position_embeddings=64)  # fmt: skip
-    BertModel(config).save_pretrained(folder)
-    return str(folder)
+    return save_tiny_bert(folder, WORDS, hidden=32, layers=2, intermediate=37, positions=64)
 
 
 def rows(n: int, seed: int) -> list[dict]:
