@@ -32,6 +32,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--size", default="320x240", help="camera frame size WxH")
     p.add_argument("--jpeg-quality", type=jpeg_quality, default=85, help="0 logs raw RGB frames")
     p.add_argument("--world", default="main")
+    p.add_argument("--log-process", action=argparse.BooleanOptionalAction, default=True,
+                   help="log from the logging process (the default of demo and run); "
+                        "--no-log-process logs from a worker thread of this process")  # fmt: skip
 
 
 def _episodes(n: int):
@@ -46,30 +49,35 @@ def _episodes(n: int):
     return out
 
 
+def _cpu(recorder) -> float:
+    """CPU seconds of this process, and of the logging process when the recorder has one."""
+    child = recorder.cpu_seconds() if hasattr(recorder, "cpu_seconds") else 0.0
+    return time.process_time() + child
+
+
 def _round(model, agent, env, specs, recorder) -> tuple[list[dict], float, float]:
-    """Per-episode stage seconds, the process CPU seconds of the round (rerun's background
-    threads included) per episode, and the round's wall seconds per episode including the
-    recorder's close (which waits for the logging worker to finish)."""
+    """Per-episode stage seconds, the CPU seconds of the round per episode (rerun's background
+    threads and the logging process included), and the round's wall seconds per episode
+    including the recorder's close (which waits for everything to be logged)."""
     from asktoact.episodes.runner import EpisodeRunner, ScriptedAnswers
 
-    cpu0, wall0 = time.process_time(), time.perf_counter()
+    cpu0, wall0 = _cpu(recorder), time.perf_counter()
     runner = EpisodeRunner(model, agent, env, ScriptedAnswers(), recorder)
     results = runner.run_all(specs)
     if recorder is not None:
         recorder.close()
+    wall, cpu = time.perf_counter() - wall0, _cpu(recorder) - cpu0
     n = len(specs)
-    return (
-        [r.seconds for r in results],
-        (time.process_time() - cpu0) / n,
-        (time.perf_counter() - wall0) / n,
-    )
+    return [r.seconds for r in results], cpu / n, wall / n
 
 
 def _static_bytes(folder: Path, env, jpeg: int) -> int:
-    from asktoact.recording.recorder import Recorder, RecordingConfig
+    from asktoact.recording.process import open_recorder
+    from asktoact.recording.recorder import RecordingConfig
 
     path = folder / "static.rrd"
-    with Recorder(RecordingConfig(path=str(path), jpeg_quality=jpeg, keep_empty=True)) as rec:
+    cfg = RecordingConfig(path=str(path), jpeg_quality=jpeg, keep_empty=True, log_process=False)
+    with open_recorder(cfg) as rec:
         rec.log_env(env)
     return path.stat().st_size
 
@@ -77,7 +85,8 @@ def _static_bytes(folder: Path, env, jpeg: int) -> int:
 def run(args) -> int:
     """Measure and print; returns 0."""
     from asktoact.episodes.demo import load_or_demo_model, make_agent
-    from asktoact.recording.recorder import Recorder, RecordingConfig
+    from asktoact.recording.process import open_recorder
+    from asktoact.recording.recorder import RecordingConfig
     from asktoact.sim import SimConfig, make_env
 
     if args.episodes < 1 or args.rounds < 1:
@@ -93,19 +102,30 @@ def run(args) -> int:
     plain, logged, sizes, cpu_off, cpu_on, round_off, round_on = [], [], [], [], [], [], []
     with tempfile.TemporaryDirectory(prefix="asktoact-bench-") as tmp:
         folder = Path(tmp)
-        warm = Recorder(RecordingConfig(path=str(folder / "warm.rrd")))
+        def config(name: str) -> RecordingConfig:
+            return RecordingConfig(path=str(folder / name), jpeg_quality=args.jpeg_quality,
+                                   log_process=args.log_process)  # fmt: skip
+
+        t0 = time.perf_counter()
+        warm = open_recorder(config("warm.rrd"))  # starts the logging process (once per run)
+        if hasattr(warm, "cpu_seconds"):
+            warm.cpu_seconds()  # returns once the process is up
+        startup = time.perf_counter() - t0
         _round(model, agent, env, specs[:2], warm)  # warm-up: first render, predict, log calls
         for k in range(args.rounds):
             seconds, cpu, wall = _round(model, agent, env, specs, None)
             plain, cpu_off, round_off = plain + seconds, cpu_off + [cpu], round_off + [wall]
             path = folder / f"round{k}.rrd"
-            rec = Recorder(RecordingConfig(path=str(path), jpeg_quality=args.jpeg_quality))
+            rec = open_recorder(config(path.name))
             seconds, cpu, wall = _round(model, agent, env, specs, rec)
             logged, cpu_on, round_on = logged + seconds, cpu_on + [cpu], round_on + [wall]
             sizes.append(path.stat().st_size)
         static = _static_bytes(folder, env, args.jpeg_quality)
     env.close()
     _report(args, plain, logged, sizes, static, (w, h), (cpu_off, cpu_on), (round_off, round_on))
+    where = "the logging process" if args.log_process else "a worker thread of this process"
+    print(f"logged from {where}; starting the recorder took {startup * 1e3:.0f} ms, once per "
+          f"run (the logging process starts once and serves every later recording)")  # fmt: skip
     return 0
 
 
@@ -127,7 +147,7 @@ def _report(args, plain, logged, sizes, static, size, cpu, rounds) -> None:
     print(f"round wall time per episode incl. closing the file (median of rounds): without "
           f"{r_off:.1f} ms, with {r_on:.1f} ms, overhead {r_on - r_off:+.1f} ms "
           f"({(r_on - r_off) / r_off * 100:+.1f}%; {verdict} the 15% target)")  # fmt: skip
-    print(f"process CPU time per episode (median of rounds): without {c_off:.1f} ms, with "
+    print(f"CPU time per episode, the logging process included (median of rounds): without {c_off:.1f} ms, with "
           f"{c_on:.1f} ms, overhead {c_on - c_off:+.1f} ms ({(c_on - c_off) / c_off * 100:+.1f}%)")  # fmt: skip
     print(f"time inside logging calls on the episode thread (median): {t_log:.1f} ms per episode "
           f"({t_log / t_on * 100:.1f}% of a logged episode; includes the after-action frame)")  # fmt: skip

@@ -65,11 +65,11 @@ def open_session(
     env.reset(seed=cfg.seed, options={"start": start})
     recorder = None
     if recording is not None:
-        from asktoact.recording.recorder import Recorder
+        from asktoact.recording.process import open_recorder
 
         if recording.focus is None:  # the 3D view opens framed on the whole house
             recording = replace(recording, focus=tuple(float(v) for v in env.world.bounds()))
-        recorder = Recorder(recording)
+        recorder = open_recorder(recording)
     # A person at the loop (the demo) gets the reject option and the unknown-place check.
     reject = live_reject(model, cfg.policy, cfg.model) if person else None
     if person:  # fill writes a place the command names (or nearly names) into the candidates

@@ -22,6 +22,7 @@ class AfterFrames:
         self._renderer = None
         self._data = None
         self.error: str | None = None
+        self.shared = False  # kept open across recordings (the logging process's): close skips
 
     def _ensure(self) -> bool:
         if self._renderer is None and self.error is None:
@@ -56,7 +57,7 @@ class AfterFrames:
         return frame, "front"
 
     def close(self) -> None:
-        """Free the renderer (on the thread that made it)."""
-        if self._renderer is not None:
+        """Free the renderer (on the thread that made it); a shared one stays."""
+        if self._renderer is not None and not self.shared:
             self._renderer.close()
             self._renderer = None

@@ -21,6 +21,7 @@ class RecordingConfig:
     max_pose_samples: int = 60  # robot transforms kept per episode (the trajectory keeps all)
     focus: tuple[float, ...] | None = None  # 3D view: (x, y) from above, (x0, y0, x1, y1) framed
     threaded_frames: bool = True  # encode and log frames on a worker thread
+    log_process: bool = True  # open_recorder: log from a process of its own (process.py)
     keep_empty: bool = False  # write the file even when no episode was recorded
 
     def __post_init__(self):

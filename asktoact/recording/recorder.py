@@ -94,6 +94,31 @@ def _on_worker(method):
     return call
 
 
+def after_frame_inputs(frame, render, state, after_frames) -> tuple:
+    """(frame, camera, state) for logging an execution's after-action frame, on the caller's
+    (the env's) thread: a given front frame that is blank (facing a wall) is replaced by the
+    chase camera's, rendered now with ``render``; without a frame, a copy of ``state`` (the
+    robot's qpos) for rendering off this thread when the recorder has ``after_frames``."""
+    from asktoact.base import AskToActError
+
+    camera = "front"
+    if frame is not None and render is not None and scene.frame_is_blank(frame):
+        try:
+            frame, camera = render("follow"), "follow"
+        except AskToActError:
+            pass
+    if frame is None and state is not None and after_frames is not None:
+        return frame, camera, np.array(state, dtype=np.float64, copy=True)
+    return frame, camera, None
+
+
+def advance(spans: list, offset: float, duration: float) -> float:
+    """Append an episode's (start, end) on ``sim_time`` to ``spans``; the next one's start."""
+    duration = max(float(duration), 0.0)
+    spans.append((offset, offset + duration))
+    return offset + duration + 0.5  # a visible gap between episodes
+
+
 def _duration(result: dict) -> float:
     """Sim seconds of an execution record: its own, else its trajectory's span."""
     traj = result.get("trajectory") or []
@@ -293,13 +318,7 @@ class Recorder(SceneLogging):
         episode starts after them.
         """
         duration = _duration(result)
-        camera = "front"
-        if frame is not None and render is not None and scene.frame_is_blank(frame):
-            frame, camera = self._chase_frame(frame, render)  # renders here: the env's thread
-        if frame is None and state is not None and self.after_frames is not None:
-            state = np.array(state, dtype=np.float64, copy=True)
-        else:
-            state = None
+        frame, camera, state = after_frame_inputs(frame, render, state, self.after_frames)
         self.worker.call(self._log_execution, result, frame, camera, duration, state)
         return duration
 
@@ -351,14 +370,6 @@ class Recorder(SceneLogging):
             if not self.file_only:
                 self._settle(None, None)
 
-    def _chase_frame(self, frame: np.ndarray, render) -> tuple[np.ndarray, str]:
-        from asktoact.base import AskToActError
-
-        try:
-            return render("follow"), "follow"
-        except AskToActError:
-            return frame, "front"
-
     @_on_worker
     def end_episode(self, record: dict, duration: float) -> None:
         """The verdict (gold, correctness), the episode's row of the index, the running
@@ -375,8 +386,7 @@ class Recorder(SceneLogging):
         s.log(EPISODE_RECORD, rr.AnyValues(**values))
         if rec.get("end_pose"):
             self._last_pose = dict(rec["end_pose"])
-        self.spans.append((self.sim_offset, self.sim_offset + max(float(duration), 0.0)))
-        self.sim_offset += max(float(duration), 0.0) + 0.5  # a visible gap between episodes
+        self.sim_offset = advance(self.spans, self.sim_offset, duration)
 
     def _log_progress(self, rec: dict) -> None:
         t = self.tally

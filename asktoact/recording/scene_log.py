@@ -8,6 +8,7 @@ A mixin: it logs through ``self.stream`` and reads ``self.config``, ``self.mount
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import rerun as rr
@@ -40,6 +41,36 @@ FRUSTUM_COLOR = {CAMERA_COMMAND: (60, 170, 255, 255), CAMERA_AFTER: (255, 200, 0
 ROBOT_HALF_SIZE = (0.254, 0.215, 0.12)  # the Jackal's footprint (sim/constants.FOOTPRINT_HALF)
 
 
+@dataclass
+class SceneSpec:
+    """What a recording needs of an environment, picklable (a logging process gets it): the
+    house's boxes, rooms and bounds, the robot's visual parts, the camera mounts, and the
+    compiled model with the frame size (the after-action frames are rendered from it)."""
+
+    boxes: list[dict]
+    rooms: list
+    bounds: tuple[float, float, float, float]
+    parts: list[scene.Part]
+    mounts: dict[str, scene.CameraMount]
+    model: object  # mujoco.MjModel (it pickles)
+    width: int
+    height: int
+
+
+def scene_of(env) -> SceneSpec:
+    """The :class:`SceneSpec` of an environment."""
+    from asktoact.sim import constants as C
+
+    w, h = int(env.config.width), int(env.config.height)
+    return SceneSpec(
+        boxes=list(env.world.boxes()), rooms=list(env.world.rooms or []),
+        bounds=tuple(float(v) for v in env.world.bounds()),
+        parts=list(scene.robot_parts(env.model, C.BASE_BODY)),
+        mounts={n: scene.camera_mount(env.model, n, w, h) for n in (C.FRONT_CAMERA, C.FOLLOW_CAMERA)},
+        model=env.model, width=w, height=h,
+    )  # fmt: skip
+
+
 class SceneLogging:
     """Static scene and poses; see the module docstring."""
 
@@ -69,15 +100,15 @@ class SceneLogging:
     def log_env(self, env) -> None:
         """The static scene of an environment: the house with its room names, the robot from
         the compiled model's visual geoms, and the robot's front and chase camera mounts."""
-        from asktoact.sim import constants as C
+        self.log_scene(scene_of(env))
 
-        self.log_world(env.world.boxes(), rooms=env.world.rooms)
-        self.bounds = tuple(float(v) for v in env.world.bounds())
-        self.log_robot(scene.robot_parts(env.model, C.BASE_BODY))
-        w, h = int(env.config.width), int(env.config.height)
-        for name in (C.FRONT_CAMERA, C.FOLLOW_CAMERA):
-            self.mounts[name] = scene.camera_mount(env.model, name, w, h)
-        self.after_frames = AfterFrames(env.model, w, h)  # renders on the worker thread
+    def log_scene(self, spec: SceneSpec) -> None:
+        """The static scene of :func:`scene_of` (what :meth:`log_env` logs)."""
+        self.log_world(spec.boxes, rooms=spec.rooms)
+        self.bounds = spec.bounds
+        self.log_robot(spec.parts)
+        self.mounts.update(spec.mounts)
+        self.after_frames = AfterFrames(spec.model, spec.width, spec.height)  # worker's renderer
 
     def log_world(self, boxes: Sequence[dict], rooms: Sequence | None = None) -> None:
         """Log the world's boxes ({name, kind, center, half_size, rgba[, yaw_deg]}) and the

@@ -1,0 +1,396 @@
+"""A run's recording logged from a process of its own: the default of ``demo``, ``run`` and
+``bench logging``.
+
+Why a process and not only a thread: each logging call is Python work inside rerun-sdk
+(building an archetype costs 40 us for a ``Scalars`` and 0.7 ms for a ``BarChart``), plus the
+JPEG encode and the after-action render, about 12 ms of CPU per demo episode. On a worker thread
+of the run's own process that work holds the GIL the episode thread needs, so it adds to the
+episode's wall time almost one for one, even with a free core (``bench logging`` on the idle
+2-core machine: +49%). In a process of its own it runs beside the episode on the other core; the
+episode thread only pickles each call's arguments into a pipe (a raw frame is one copy).
+
+One logging process serves every recording of the Python process that started it, one after
+another or several at once. It starts with the first recording (``python -m
+asktoact.recording.process``, so no ``__main__`` is re-imported), ignores Ctrl-C (the run closes
+its recording after an interruption), and ends when its parent does: the call pipe closes, the
+process deletes the temporary files of recordings never closed, and exits. Calls go over one
+pipe, enlarged to 1 MiB on Linux so that a frame does not wait for the process to read it; the
+replies (a live stream's URLs, the outcome of ``close``, CPU seconds for the bench) come back
+over another. The process keeps the :class:`~asktoact.recording.recorder.Recorder` of each
+recording and calls it exactly as the run's thread would.
+"""
+
+from __future__ import annotations
+
+import atexit
+import os
+import pickle
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+from asktoact.base import ArtifactError
+from asktoact.recording.config import RecordingConfig
+
+PIPE_BYTES = 1 << 20  # F_SETPIPE_SZ of the call pipe (Linux; elsewhere the system's default)
+_F_SETPIPE_SZ = 1031
+REMOTE_CALLS = frozenset({"begin_episode", "log_candidates", "log_decision", "log_answer",
+                          "log_action", "log_scene", "log_world", "log_robot", "_log_execution",
+                          "end_episode"})  # fmt: skip
+"""The recorder methods a :class:`ProcessRecorder` forwards."""
+
+
+class ProcessStartError(ArtifactError):
+    """The logging process could not be started."""
+
+
+def _widen(fd: int) -> None:
+    try:
+        import fcntl
+
+        fcntl.fcntl(fd, _F_SETPIPE_SZ, PIPE_BYTES)
+    except (ImportError, OSError):  # not Linux, or over /proc/sys/fs/pipe-max-size
+        pass
+
+
+class LoggingProcess:
+    """The process that runs the recorders, and the two pipes to it (see the module doc)."""
+
+    def __init__(self):
+        from multiprocessing.connection import Connection
+
+        calls_r, calls_w = os.pipe()
+        replies_r, replies_w = os.pipe()
+        _widen(calls_w)
+        cmd = [sys.executable, "-m", "asktoact.recording.process", str(calls_r), str(replies_w)]
+        env = {**os.environ, "RERUN_ANALYTICS": os.environ.get("RERUN_ANALYTICS", "false"),
+               "LP_NUM_THREADS": "1"}  # Mesa llvmpipe: its renders need no second thread
+        try:  # what it prints goes to stderr: the run's stdout stays machine-readable
+            self.proc = subprocess.Popen(cmd, pass_fds=(calls_r, replies_w), env=env,
+                                         stdin=subprocess.DEVNULL, stdout=2)  # fmt: skip
+        except OSError as exc:
+            os.close(calls_w)
+            os.close(replies_r)
+            raise ProcessStartError(f"could not start the logging process ({exc})") from None
+        finally:
+            os.close(calls_r)
+            os.close(replies_w)
+        self.calls, self.replies = Connection(calls_w, readable=False), Connection(replies_r,
+                                                                                 writable=False)  # fmt: skip
+        self.lock = threading.Lock()
+        self.inbox: dict[tuple, object] = {}  # replies read while waiting for another one
+        self.next_id = 0
+
+    @property
+    def alive(self) -> bool:
+        return self.proc.poll() is None and not self.calls.closed
+
+    def send(self, rid: int, name: str, *args, **kwargs) -> None:
+        """Hand one call to the process; an OSError when it is gone."""
+        data = pickle.dumps((rid, name, args, kwargs), protocol=pickle.HIGHEST_PROTOCOL)
+        with self.lock:
+            self.calls.send_bytes(data)
+
+    def wait(self, kind: str, rid: int):
+        """The reply ``kind`` for recorder ``rid``; an ArtifactError when the process ended."""
+        while (kind, rid) not in self.inbox:
+            if self.replies.poll(0.5):
+                try:
+                    k, r, value = pickle.loads(self.replies.recv_bytes())
+                except (EOFError, OSError):
+                    raise ArtifactError(self.ended()) from None
+                self.inbox[(k, r)] = value
+            elif self.proc.poll() is not None:
+                raise ArtifactError(self.ended())
+        return self.inbox.pop((kind, rid))
+
+    def ended(self) -> str:
+        code = self.proc.poll()
+        return f"the logging process ended (exit code {code})"
+
+    def stop(self) -> None:
+        """Close the call pipe (the process finishes what it was given and exits) and wait."""
+        if not self.calls.closed:
+            self.calls.close()
+        try:
+            self.proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+        self.replies.close()
+
+
+_PROCESS: LoggingProcess | None = None
+_START = threading.Lock()
+
+
+def logging_process() -> LoggingProcess:
+    """The Python process's logging process, started now when there is none alive."""
+    global _PROCESS
+    with _START:
+        if _PROCESS is None or not _PROCESS.alive:
+            _PROCESS = LoggingProcess()
+            atexit.register(_PROCESS.stop)
+        return _PROCESS
+
+
+class ProcessRecorder:
+    """The :class:`~asktoact.recording.recorder.Recorder` interface, logged from the logging
+    process. The sim-time spans of the episodes are kept here too (``demo`` reads them)."""
+
+    def __init__(self, config: RecordingConfig):
+        from dataclasses import replace
+
+        if config.path is not None:  # the one error a Recorder raises at once: a bad folder
+            Path(config.path).parent.mkdir(parents=True, exist_ok=True)
+        self.config = config
+        self.spans: list[tuple[float, float]] = []
+        self.sim_offset = 0.0
+        self.after_frames = None  # True once the scene is logged: the process renders them
+        self.closed, self.saved = False, False
+        self.error: str | None = None  # the process ended under us
+        self.proc = logging_process()
+        with _START:
+            self.rid, self.proc.next_id = self.proc.next_id, self.proc.next_id + 1
+        # the process's recorder runs every call at once: the process is its worker
+        self._send("open", replace(config, threaded_frames=False))
+        self._urls: dict[str, str] | None = None if (config.spawn or config.serve) else {}
+
+    @property
+    def urls(self) -> dict[str, str]:
+        """The live stream's URLs (``viewer``, ``grpc``), once the process opened them."""
+        if self._urls is None:
+            value = self.proc.wait("opened", self.rid)
+            if isinstance(value, BaseException):
+                raise value
+            self._urls = dict(value)
+        return self._urls
+
+    def _send(self, name: str, *args, **kwargs) -> None:
+        if self.error is not None or self.closed:
+            return
+        try:
+            self.proc.send(self.rid, name, *args, **kwargs)
+        except OSError:  # a broken pipe: close() says so
+            self.error = self.proc.ended()
+
+    def __getattr__(self, name: str):
+        if name in REMOTE_CALLS:
+            return lambda *args, **kwargs: self._send(name, *args, **kwargs)
+        raise AttributeError(name)
+
+    def log_env(self, env) -> None:
+        """The static scene of an environment (see ``SceneLogging.log_env``)."""
+        from asktoact.recording.scene_log import scene_of
+
+        self._send("log_scene", scene_of(env))
+        self.after_frames = True
+
+    def log_execution(self, result: dict, frame=None, render=None, state=None) -> float:
+        """As ``Recorder.log_execution``: a blank front frame's chase frame is rendered here."""
+        from asktoact.recording.recorder import _duration, after_frame_inputs
+
+        duration = _duration(result)
+        frame, camera, state = after_frame_inputs(frame, render, state, self.after_frames)
+        self._send("_log_execution", result, frame, camera, duration, state)
+        return duration
+
+    def end_episode(self, record: dict, duration: float) -> None:
+        """As ``Recorder.end_episode``; the episode's span on sim time is kept here too."""
+        from asktoact.recording.recorder import advance
+
+        rec = record.to_dict() if hasattr(record, "to_dict") else dict(record)
+        self._send("end_episode", rec, duration)
+        self.sim_offset = advance(self.spans, self.sim_offset, duration)
+
+    def cpu_seconds(self) -> float:
+        """CPU seconds the logging process has used so far (every recording of it)."""
+        try:  # also after close: the bench asks once the round is over
+            self.proc.send(self.rid, "cpu")
+        except OSError:
+            raise ArtifactError(self.proc.ended()) from None
+        return float(self.proc.wait("cpu", self.rid))
+
+    def close(self) -> None:
+        """Wait until the process logged everything and finished the file (see
+        ``Recorder.close``); its errors are raised here. Idempotent."""
+        if self.closed:
+            return
+        if self.error is None:
+            self._send("close")
+            try:
+                value = self.proc.wait("closed", self.rid)
+            except ArtifactError as exc:
+                self.error = str(exc)
+            else:
+                self.closed, self.saved = True, bool(value["saved"])
+                if value["warnings"]:
+                    print(value["warnings"], end="", file=sys.stderr)
+                if value["error"] is not None:
+                    raise value["error"]
+                return
+        self.closed = True
+        self._remove_parts()
+        where = f"; {self.config.path} was not written" if self.config.path else ""
+        raise ArtifactError(f"{self.error}{where}")
+
+    def _remove_parts(self) -> None:
+        """Delete the temporary files the dead process left for this target."""
+        if self.config.path is None:
+            return
+        target = Path(self.config.path)
+        for part in target.parent.glob(f".{target.name}.{self.proc.proc.pid}-*.part"):
+            part.unlink(missing_ok=True)
+
+    def __enter__(self) -> ProcessRecorder:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def open_recorder(config: RecordingConfig):
+    """The recorder of ``config``: logged from the logging process (``config.log_process``),
+    else from a worker thread of this process."""
+    from asktoact.recording.recorder import Recorder
+
+    if config.log_process:
+        try:
+            return ProcessRecorder(config)
+        except ProcessStartError as exc:
+            print(f"warning: {exc}; logging from a thread of this process instead",
+                  file=sys.stderr)  # fmt: skip
+
+    return Recorder(config)
+
+
+# ---------------------------------------------------------------- the process's side
+
+
+def _reply(replies, kind: str, rid: int, value) -> None:
+    try:
+        data = pickle.dumps((kind, rid, value))
+    except Exception:  # an exception that does not pickle: its words do
+        if isinstance(value, dict):
+            value = {**value, "error": ArtifactError(str(value.get("error")))}
+        else:
+            value = ArtifactError(str(value))
+        data = pickle.dumps((kind, rid, value))
+    replies.send_bytes(data)
+
+
+def _open(config: RecordingConfig):
+    from asktoact.recording.recorder import Recorder
+
+    return Recorder(config)
+
+
+def serve(calls, replies) -> None:
+    """Run recorders on the calls until the call pipe closes."""
+    import queue
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the run closes its recording after Ctrl-C
+    inbox: queue.SimpleQueue = queue.SimpleQueue()
+
+    def read() -> None:  # reads at once, so the run's writes never wait for a slow call
+        while True:
+            try:
+                inbox.put(calls.recv_bytes())
+            except (EOFError, OSError):
+                inbox.put(None)
+                return
+
+    threading.Thread(target=read, name="rrd-read", daemon=True).start()
+    if os.environ.get("ASKTOACT_LOG_NICE", "10") != "0":
+        os.nice(int(os.environ.get("ASKTOACT_LOG_NICE", "10")))
+    renderers = _Renderers()
+    recorders: dict[int, object] = {}
+    failed: dict[int, BaseException] = {}
+    live: list = []  # closed recorders with a viewer stream: it stays up while the run lives
+    while (data := inbox.get()) is not None:
+        rid, name, args, kwargs = pickle.loads(data)
+        if name == "cpu":
+            import time
+
+            _reply(replies, "cpu", rid, time.process_time())
+        elif name == "open":
+            try:
+                recorders[rid] = _open(*args)
+                if recorders[rid].config.spawn or recorders[rid].config.serve:
+                    _reply(replies, "opened", rid, recorders[rid].urls)
+            except BaseException as exc:  # close raises it; a live stream's URLs now
+                failed[rid] = exc
+                if args[0].spawn or args[0].serve:
+                    _reply(replies, "opened", rid, exc)
+        elif name == "close":
+            _reply(replies, "closed", rid, _close(recorders.pop(rid, None), failed.pop(rid, None),
+                                                  live))  # fmt: skip
+        elif rid in recorders and rid not in failed and name in REMOTE_CALLS:
+            try:
+                getattr(recorders[rid], name)(*args, **kwargs)
+                if name == "log_scene":
+                    recorders[rid].after_frames = renderers.get(*args)
+            except BaseException as exc:  # kept for close, like the worker thread's errors
+                failed[rid] = exc
+    for rec in recorders.values():  # never closed: their temporary files go
+        if rec.part is not None:
+            rec.part.path.unlink(missing_ok=True)
+
+
+class _Renderers:
+    """The after-action renderers of the logging process, one per model and frame size, kept
+    across recordings (making a renderer and its GL context costs about 30 ms)."""
+
+    def __init__(self):
+        self.by_key: dict[tuple, object] = {}
+
+    def get(self, spec):
+        import hashlib
+
+        from asktoact.recording.afterframes import AfterFrames
+
+        digest = hashlib.sha1(pickle.dumps(spec.model)).hexdigest()
+        key = (digest, spec.width, spec.height)
+        if key not in self.by_key:
+            self.by_key[key] = AfterFrames(spec.model, spec.width, spec.height)
+            self.by_key[key].shared = True
+        return self.by_key[key]
+
+
+def _close(rec, error: BaseException | None, live: list) -> dict:
+    """Close one recorder: whether its file was written, the exception to raise, and the
+    warnings it printed (the run prints them, so they reach its own stderr)."""
+    import contextlib
+    import io
+
+    out = {"saved": False, "error": None, "warnings": ""}
+    if rec is None:
+        out["error"] = error if error is not None else ArtifactError("the recording never opened")
+        return out
+    said = io.StringIO()
+    with contextlib.redirect_stderr(said):
+        if error is not None:
+            print(f"warning: the recording could not log everything: {error}", file=sys.stderr)
+        try:
+            rec.close()
+        except BaseException as exc:
+            out["error"] = exc
+    out["warnings"], out["saved"] = said.getvalue(), bool(rec.saved)
+    if rec.config.spawn or rec.config.serve:
+        live.append(rec)
+    return out
+
+
+def main(argv: list[str]) -> int:
+    from multiprocessing.connection import Connection
+
+    calls = Connection(int(argv[0]), writable=False)
+    replies = Connection(int(argv[1]), readable=False)
+    serve(calls, replies)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
