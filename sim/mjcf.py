@@ -54,7 +54,7 @@ def build_mjcf(spec: WorldSpec, options: MjcfOptions) -> str:
     for node in robot.findall("default"):
         root.append(node)
     world = ET.SubElement(root, "worldbody")
-    _static_world(world, spec)
+    _static_world(world, spec, cast_shadows=options.shadows)
     world.append(robot.find("worldbody/body"))
     actuators = robot.find("actuator")
     if actuators is not None:
@@ -68,7 +68,7 @@ def _visual(root: ET.Element, options: MjcfOptions) -> None:
         visual, "global", offwidth=str(options.offscreen_width),
         offheight=str(options.offscreen_height),
     )  # fmt: skip
-    shadow = "2048" if options.shadows else "0"
+    shadow = "4096" if options.shadows else "0"  # on: MuJoCo's default size, and the light casts
     ET.SubElement(visual, "quality", offsamples=str(options.offsamples), shadowsize=shadow)
     ET.SubElement(
         visual, "headlight", ambient="0.35 0.35 0.35", diffuse="0.35 0.35 0.35", specular="0 0 0"
@@ -77,12 +77,12 @@ def _visual(root: ET.Element, options: MjcfOptions) -> None:
     # no textures and no skybox: textured fills are the next-largest CPU render cost
 
 
-def _static_world(world: ET.Element, spec: WorldSpec) -> None:
+def _static_world(world: ET.Element, spec: WorldSpec, cast_shadows: bool = False) -> None:
     x0, y0, x1, y1 = spec.bounds()
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
     ET.SubElement(
         world, "light", name=C.LIGHT_NAME, directional="true", pos=_fmt(cx, cy, 10),
-        dir="0.3 0.2 -1", diffuse="0.4 0.4 0.4", castshadow="false",
+        dir="0.3 0.2 -1", diffuse="0.4 0.4 0.4", castshadow="true" if cast_shadows else "false",
     )  # fmt: skip
     ET.SubElement(world, "camera", name=C.OVERVIEW_CAMERA, **_overview_camera(spec))
     half = max(x1 - x0, y1 - y0)

@@ -32,6 +32,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--size", default="320x240", help="camera frame size WxH")
     p.add_argument("--jpeg-quality", type=jpeg_quality, default=85, help="0 logs raw RGB frames")
     p.add_argument("--world", default="main")
+    p.add_argument("--quality", default="shipped,mujoco",
+                   help="render settings to measure, comma-separated: shipped (the default "
+                        "settings), mujoco (MuJoCo's default quality: 4x MSAA, shadows)")  # fmt: skip
+    p.add_argument("--mujoco-rounds", type=positive_int, default=1,
+                   help="rounds each way at MuJoCo's default quality (its frames are slow)")
     p.add_argument("--log-process", action=argparse.BooleanOptionalAction, default=True,
                    help="log from the logging process (the default of demo and run); "
                         "--no-log-process logs from a worker thread of this process")  # fmt: skip
@@ -64,9 +69,11 @@ def _round(model, agent, env, specs, recorder) -> tuple[list[dict], float, float
     cpu0, wall0 = _cpu(recorder), time.perf_counter()
     runner = EpisodeRunner(model, agent, env, ScriptedAnswers(), recorder)
     results = runner.run_all(specs)
+    closing = time.perf_counter()
     if recorder is not None:
         recorder.close()
     wall, cpu = time.perf_counter() - wall0, _cpu(recorder) - cpu0
+    _round.closing = time.perf_counter() - closing  # the last round's close, for the report
     n = len(specs)
     return [r.seconds for r in results], cpu / n, wall / n
 
@@ -82,12 +89,23 @@ def _static_bytes(folder: Path, env, jpeg: int) -> int:
     return path.stat().st_size
 
 
+QUALITIES = {
+    "shipped": {},
+    "mujoco": {"offsamples": 4, "shadows": True},
+}
+"""Render settings of the world: the shipped ones (no multisampling, no shadow maps) and
+MuJoCo's default quality (4x multisampling, shadow maps), as ``bench sim`` compares them."""
+QUALITY_NAMES = {"shipped": "shipped render settings",
+                 "mujoco": "MuJoCo's default render quality (4x MSAA, shadows)"}  # fmt: skip
+
+
 def run(args) -> int:
     """Measure and print; returns 0."""
+    from dataclasses import replace
+
     from asktoact.episodes.demo import load_or_demo_model, make_agent
     from asktoact.recording.process import open_recorder
     from asktoact.recording.recorder import RecordingConfig
-    from asktoact.sim import SimConfig, make_env
 
     if args.episodes < 1 or args.rounds < 1:
         raise AskToActError("--episodes and --rounds must be at least 1")
@@ -95,38 +113,64 @@ def run(args) -> int:
         w, h = (int(v) for v in args.size.lower().split("x"))
     except ValueError:
         raise AskToActError(f"--size must look like 160x120, got {args.size!r}") from None
+    qualities = [q.strip() for q in args.quality.split(",") if q.strip()]
+    unknown = [q for q in qualities if q not in QUALITIES]
+    if unknown or not qualities:
+        raise AskToActError(f"--quality takes {', '.join(QUALITIES)}, got {args.quality!r}")
     model = load_or_demo_model(args.model)
     agent = make_agent(None, None, None)
-    env = make_env(args.world, config=SimConfig(width=w, height=h))
     specs = _episodes(args.episodes)
-    plain, logged, sizes, cpu_off, cpu_on, round_off, round_on = [], [], [], [], [], [], []
     with tempfile.TemporaryDirectory(prefix="asktoact-bench-") as tmp:
         folder = Path(tmp)
+
         def config(name: str) -> RecordingConfig:
             return RecordingConfig(path=str(folder / name), jpeg_quality=args.jpeg_quality,
                                    log_process=args.log_process)  # fmt: skip
 
         t0 = time.perf_counter()
-        warm = open_recorder(config("warm.rrd"))  # starts the logging process (once per run)
+        warm = open_recorder(replace(config("warm.rrd"), keep_empty=True))  # starts the process
         if hasattr(warm, "cpu_seconds"):
             warm.cpu_seconds()  # returns once the process is up
         startup = time.perf_counter() - t0
-        _round(model, agent, env, specs[:2], warm)  # warm-up: first render, predict, log calls
-        for k in range(args.rounds):
-            seconds, cpu, wall = _round(model, agent, env, specs, None)
-            plain, cpu_off, round_off = plain + seconds, cpu_off + [cpu], round_off + [wall]
-            path = folder / f"round{k}.rrd"
-            rec = open_recorder(config(path.name))
-            seconds, cpu, wall = _round(model, agent, env, specs, rec)
-            logged, cpu_on, round_on = logged + seconds, cpu_on + [cpu], round_on + [wall]
-            sizes.append(path.stat().st_size)
-        static = _static_bytes(folder, env, args.jpeg_quality)
-    env.close()
-    _report(args, plain, logged, sizes, static, (w, h), (cpu_off, cpu_on), (round_off, round_on))
+        warm.close()
+        for quality in qualities:
+            rounds = args.rounds if quality == "shipped" else args.mujoco_rounds
+            _measure(args, quality, rounds, (w, h), model, agent, specs, folder / quality, config)
     where = "the logging process" if args.log_process else "a worker thread of this process"
     print(f"logged from {where}; starting the recorder took {startup * 1e3:.0f} ms, once per "
           f"run (the logging process starts once and serves every later recording)")  # fmt: skip
     return 0
+
+
+def _measure(args, quality, rounds, size, model, agent, specs, folder, config) -> None:
+    """Alternating rounds without and with a recording in one world at one render quality."""
+    from asktoact.recording.process import open_recorder
+    from asktoact.sim import SimConfig, make_env
+
+    folder.mkdir()
+    w, h = size
+    env = make_env(args.world, config=SimConfig(width=w, height=h, **QUALITIES[quality]))
+    plain, logged, sizes, cpu_off, cpu_on, round_off, round_on = [], [], [], [], [], [], []
+    closes: list[float] = []
+    _round(model, agent, env, specs[:2], open_recorder(config(f"{quality}-warm.rrd")))  # warm-up
+    for k in range(rounds):
+        seconds, cpu, wall = _round(model, agent, env, specs, None)
+        plain, cpu_off, round_off = plain + seconds, cpu_off + [cpu], round_off + [wall]
+        path = folder / f"round{k}.rrd"
+        rec = open_recorder(config(f"{quality}/{path.name}"))
+        seconds, cpu, wall = _round(model, agent, env, specs, rec)
+        logged, cpu_on, round_on = logged + seconds, cpu_on + [cpu], round_on + [wall]
+        closes.append(_round.closing)
+        sizes.append(path.stat().st_size)
+    static = _static_bytes(folder, env, args.jpeg_quality)
+    env.close()
+    print(f"-- {QUALITY_NAMES[quality]}, {rounds} rounds")
+    _report(args, plain, logged, sizes, static, (w, h), (cpu_off, cpu_on), (round_off, round_on))
+    pairs = sorted((b - a) / a * 100 for a, b in zip(round_off, round_on, strict=True))
+    print(f"round overhead, each round against the plain round before it: median "
+          f"{statistics.median(pairs):+.1f}%, from {pairs[0]:+.1f}% to {pairs[-1]:+.1f}%; closing "
+          f"a recording (waits for the last frame, flushes, reads the file back) "
+          f"{statistics.median(closes) * 1e3:.0f} ms, once per file")  # fmt: skip
 
 
 def _report(args, plain, logged, sizes, static, size, cpu, rounds) -> None:
@@ -138,7 +182,7 @@ def _report(args, plain, logged, sizes, static, size, cpu, rounds) -> None:
     t_log = med(s["logging"] for s in logged) * 1e3
     per_ep = (med(sizes) - static) / args.episodes
     jpeg = f"JPEG q{args.jpeg_quality}" if args.jpeg_quality else "raw RGB"
-    print(f"bench logging: {args.episodes} episodes x {args.rounds} rounds each way, "
+    print(f"bench logging: {args.episodes} episodes per round, "
           f"world {args.world}, frames {w}x{h} ({jpeg})")  # fmt: skip
     print(f"episode wall time (median): without Rerun {t_off:.1f} ms, with Rerun {t_on:.1f} ms, "
           f"difference {t_on - t_off:+.1f} ms ({(t_on - t_off) / t_off * 100:+.1f}%)")  # fmt: skip

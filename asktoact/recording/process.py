@@ -303,8 +303,7 @@ def serve(calls, replies) -> None:
                 return
 
     threading.Thread(target=read, name="rrd-read", daemon=True).start()
-    if os.environ.get("ASKTOACT_LOG_NICE", "10") != "0":
-        os.nice(int(os.environ.get("ASKTOACT_LOG_NICE", "10")))
+    _background()
     renderers = _Renderers()
     recorders: dict[int, object] = {}
     failed: dict[int, BaseException] = {}
@@ -337,6 +336,26 @@ def serve(calls, replies) -> None:
     for rec in recorders.values():  # never closed: their temporary files go
         if rec.part is not None:
             rec.part.path.unlink(missing_ok=True)
+
+
+def _background() -> None:
+    """Run at background priority: the episodes come first, logging takes the idle CPU.
+
+    ``ASKTOACT_LOG_PRIORITY``: ``idle`` (Linux SCHED_IDLE, the default where there is one),
+    a nice value such as ``10``, or ``normal``."""
+    want = os.environ.get("ASKTOACT_LOG_PRIORITY", "idle")
+    if want == "normal":
+        return
+    if want == "idle" and hasattr(os, "SCHED_IDLE"):
+        try:
+            os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
+            return
+        except OSError:
+            want = "10"
+    try:
+        os.nice(int(want) if want.lstrip("-").isdigit() else 10)
+    except OSError:
+        pass
 
 
 class _Renderers:

@@ -68,3 +68,27 @@ def test_a_broken_gl_backend_leaves_motion_working():
     (turn, photo) = json.loads(out.stdout.strip().splitlines()[-1])
     assert turn == ["ok", ""]
     assert photo[0] == "ok" or (photo[0] == "unsupported" and "MUJOCO_GL" in photo[1])
+
+
+def test_shadows_and_multisampling_on_are_mujocos_default_quality():
+    """SimConfig(offsamples=4, shadows=True) renders MuJoCo's default quality (a 4096 shadow map,
+    a light that casts, 4x multisampling): the very frame of bench sim's "MuJoCo default
+    quality" variant, which bench logging measures beside the shipped settings."""
+    from asktoact.bench.render_cost import DEFAULTS, VARIANTS, _renderer
+
+    on, off = make_env("main", SimConfig(shadows=True)), make_env("main", SimConfig())
+    assert 'shadowsize="4096"' in on.mjcf and 'castshadow="true"' in on.mjcf
+    assert 'shadowsize="0"' in off.mjcf and 'castshadow="true"' not in off.mjcf
+    on.close()
+    off.reset(seed=0)
+    qpos, xml = off.data.qpos.copy(), off.mjcf
+    off.close()
+    env = _env_or_skip("main", offsamples=4, shadows=True)
+    env.reset(seed=0)
+    ours = env.render("follow")
+    env.close()
+    _, data, renderer = _renderer(VARIANTS[DEFAULTS](xml), qpos, 160, 120)
+    renderer.update_scene(data, camera="follow")
+    theirs = renderer.render()
+    renderer.close()
+    assert np.array_equal(ours, theirs)
