@@ -1,12 +1,14 @@
 """Rerun logging overhead and bytes per episode of the episode runner.
 
 The same scripted episodes run through :class:`~asktoact.episodes.runner.EpisodeRunner` with
-and without a :class:`~asktoact.recording.recorder.Recorder` (a file sink in a temporary
-folder), alternating, a few rounds each, with both camera frames logged. Reported: median
-episode wall time both ways; each round's wall time per episode including closing the file
-(the logging worker finishes there), against the 15% target; process CPU time per episode
-both ways (it counts rerun's and the logging worker's threads); the wall time spent inside the
-logging calls on the episode thread; and the recording's bytes per episode beyond the static
+and without a recorder (a file sink in a temporary folder; from the logging process like
+``demo`` and ``run``, or with ``--no-log-process`` from a worker thread), alternating, a few
+rounds each, with both camera frames logged, at the shipped render settings and at MuJoCo's
+default quality. Reported per quality: median episode wall time both ways; each round's wall
+time per episode including closing the file (everything is logged by then), against the 15%
+target, and the spread of the round-by-round overheads; CPU time per episode both ways (rerun's
+threads and the logging process included); the wall time spent inside the logging calls on the
+episode thread; the time a close takes; and the recording's bytes per episode beyond the static
 world.
 """
 

@@ -218,7 +218,9 @@ class EpisodeRunner:
     def _log_after(self, result: EpisodeRecord, executed, grounding: dict | None = None) -> None:
         if self.recorder is None:
             return
-        record = executed.to_dict(trajectory=True)
+        # the samples as the env took them (a list of its own): rounding them for JSON is work
+        # the recording does not need
+        record = {**executed.to_dict(), "trajectory": executed.trajectory}
         if self.config.record_frames and getattr(self.recorder, "after_frames", None):
             # rendered off this thread, or the next command's frame when nothing moves between
             state = np.array(self.env.data.qpos)

@@ -39,6 +39,8 @@ REMOTE_CALLS = frozenset({"begin_episode", "log_candidates", "log_decision", "lo
                           "log_action", "log_scene", "log_world", "log_robot", "_log_execution",
                           "end_episode"})  # fmt: skip
 """The recorder methods a :class:`ProcessRecorder` forwards."""
+FLUSH_AFTER = frozenset({"end_episode", "close"})  # a file-only recording writes its batch here
+MAX_BATCH = 64  # calls; a longer batch is written at once
 
 
 class ProcessStartError(ArtifactError):
@@ -86,9 +88,10 @@ class LoggingProcess:
     def alive(self) -> bool:
         return self.proc.poll() is None and not self.calls.closed
 
-    def send(self, rid: int, name: str, *args, **kwargs) -> None:
-        """Hand one call to the process; an OSError when it is gone."""
-        data = pickle.dumps((rid, name, args, kwargs), protocol=pickle.HIGHEST_PROTOCOL)
+    def send(self, rid: int, calls: list[tuple]) -> None:
+        """Hand calls ``(name, args, kwargs)`` of recorder ``rid`` to the process, in one write;
+        an OSError when it is gone."""
+        data = pickle.dumps((rid, calls), protocol=pickle.HIGHEST_PROTOCOL)
         with self.lock:
             self.calls.send_bytes(data)
 
@@ -150,6 +153,10 @@ class ProcessRecorder:
         self.after_frames = None  # True once the scene is logged: the process renders them
         self.closed, self.saved = False, False
         self.error: str | None = None  # the process ended under us
+        # a file-only recording sends an episode's calls in one write, at its end; a live one
+        # (a viewer watching) sends each call at once
+        self.live = bool(config.spawn or config.serve)
+        self.batch: list[tuple] = []
         self.proc = logging_process()
         with _START:
             self.rid, self.proc.next_id = self.proc.next_id, self.proc.next_id + 1
@@ -170,8 +177,16 @@ class ProcessRecorder:
     def _send(self, name: str, *args, **kwargs) -> None:
         if self.error is not None or self.closed:
             return
+        self.batch.append((name, args, kwargs))
+        if self.live or name in FLUSH_AFTER or len(self.batch) >= MAX_BATCH:
+            self._flush()
+
+    def _flush(self) -> None:
+        calls, self.batch = self.batch, []
+        if not calls or self.error is not None:
+            return
         try:
-            self.proc.send(self.rid, name, *args, **kwargs)
+            self.proc.send(self.rid, calls)
         except OSError:  # a broken pipe: close() says so
             self.error = self.proc.ended()
 
@@ -206,8 +221,9 @@ class ProcessRecorder:
 
     def cpu_seconds(self) -> float:
         """CPU seconds the logging process has used so far (every recording of it)."""
+        self._flush()
         try:  # also after close: the bench asks once the round is over
-            self.proc.send(self.rid, "cpu")
+            self.proc.send(self.rid, [("cpu", (), {})])
         except OSError:
             raise ArtifactError(self.proc.ended()) from None
         return float(self.proc.wait("cpu", self.rid))
@@ -298,8 +314,8 @@ def serve(calls, replies) -> None:
         while True:
             try:
                 inbox.put(calls.recv_bytes())
-            except (EOFError, OSError):
-                inbox.put(None)
+            except BaseException:  # the pipe closed (or the reader broke): the process ends,
+                inbox.put(None)  # and the run's close says so instead of waiting forever
                 return
 
     threading.Thread(target=read, name="rrd-read", daemon=True).start()
@@ -308,8 +324,7 @@ def serve(calls, replies) -> None:
     recorders: dict[int, object] = {}
     failed: dict[int, BaseException] = {}
     live: list = []  # closed recorders with a viewer stream: it stays up while the run lives
-    while (data := inbox.get()) is not None:
-        rid, name, args, kwargs = pickle.loads(data)
+    def call(rid: int, name: str, args: tuple, kwargs: dict) -> None:
         if name == "cpu":
             import time
 
@@ -333,6 +348,11 @@ def serve(calls, replies) -> None:
                     recorders[rid].after_frames = renderers.get(*args)
             except BaseException as exc:  # kept for close, like the worker thread's errors
                 failed[rid] = exc
+
+    while (data := inbox.get()) is not None:
+        rid, batch = pickle.loads(data)
+        for name, args, kwargs in batch:
+            call(rid, name, args, kwargs)
     for rec in recorders.values():  # never closed: their temporary files go
         if rec.part is not None:
             rec.part.path.unlink(missing_ok=True)

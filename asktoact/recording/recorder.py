@@ -22,7 +22,8 @@ run in one place; ``ask-to-act view --episode N`` jumps to one, ``--video`` expo
 Every episode logging call runs on one worker thread, in order, off the episode's critical path:
 frames are JPEG-encoded there (OpenCV), and the after-action frame is rendered there from a
 copy of the robot's state (:mod:`.afterframes`), or is the next command's frame when nothing
-moved in between.
+moved in between. ``demo`` and ``run`` go further: :func:`.process.open_recorder` runs this
+recorder in a logging process of its own, so its Python work shares no GIL with the episode.
 The default blueprint travels with the file: in rerun-sdk 0.41 a blueprint given only to
 ``rr.init`` is lost on save, so it is passed to ``save``/``set_sinks`` as ``default_blueprint``.
 """
