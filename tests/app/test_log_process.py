@@ -181,3 +181,26 @@ def _alive(pid: int) -> bool:
             return f.read().split(")")[-1].split()[0] != "Z"
     except FileNotFoundError:
         return False
+
+
+def test_a_served_recording_streams_from_the_process(model, env, tmp_path):
+    """--serve: the process hosts the gRPC server; its URL comes back, every call goes at once
+    (a viewer is watching), and the file beside it is complete at close."""
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    path = tmp_path / "served.rrd"
+    env.reset(seed=0, options={"start": "kitchen hallway"})
+    agent = AskToAct(policy=ThresholdPolicy(0.5), mechanism="prune", k=5)
+    rec = P.open_recorder(R.RecordingConfig(path=str(path), serve=True, grpc_port=port))
+    assert rec.urls["grpc"].startswith("rerun+http://127.0.0.1:") and str(port) in rec.urls["grpc"]
+    runner = EpisodeRunner(model, agent, env, OracleAnswers(), rec)
+    runner.run(SPECS[0])
+    assert rec.batch == []  # nothing waits in this process for the episode's end
+    runner.run(SPECS[1])
+    rec.close()
+    assert [r["index"] for r in _records(path)] == [0, 1]
+    with socket.create_connection(("127.0.0.1", port), timeout=5):
+        pass  # the server stays up after close, for the viewer, while the run lives
