@@ -4,7 +4,9 @@ The episode thread hands over the robot's joint positions when the motion ends a
 the worker renders the front camera from them with a renderer and an ``MjData`` of its own
 (the world is static, so the robot's ``qpos`` is the whole state), and the chase camera
 instead when the front one faces a wall. The recorder renders nothing when the next command's
-frame shows the same state: it logs that frame as the after-action frame too.
+frame shows the same state: it logs that frame as the after-action frame too. A camera's frame
+of the state it rendered last is kept: a robot that stays facing a wall over several episodes
+(a refused command, a called-off question) costs one chase-camera render, not one each.
 """
 
 from __future__ import annotations
@@ -23,6 +25,8 @@ class AfterFrames:
         self._data = None
         self.error: str | None = None
         self.shared = False  # kept open across recordings (the logging process's): close skips
+        self._last: dict[str, tuple[bytes, np.ndarray]] = {}  # camera -> (qpos bytes, frame)
+        self.renders = 0  # frames rendered (a repeated state is not)
 
     def _ensure(self) -> bool:
         if self._renderer is None and self.error is None:
@@ -37,14 +41,23 @@ class AfterFrames:
         return self.error is None
 
     def render(self, qpos: np.ndarray, camera: str = "front") -> np.ndarray | None:
-        """The frame of ``camera`` with the robot at ``qpos``; None when nothing can render."""
+        """The frame of ``camera`` with the robot at ``qpos``; None when nothing can render.
+        The same state as the camera's last frame gives that frame again, not rendered (the
+        world is static: a robot that did not move between episodes sees the same)."""
         import mujoco
 
+        key = np.asarray(qpos, dtype=np.float64).tobytes()
+        last = self._last.get(camera)
+        if last is not None and last[0] == key:
+            return last[1]
         if not self._ensure():
             return None
         self._data.qpos[:] = qpos
         mujoco.mj_forward(self.model, self._data)
-        return self._renderer.render(self._data, camera)
+        frame = self._renderer.render(self._data, camera)
+        self._last[camera] = (key, frame)
+        self.renders += 1
+        return frame
 
     def outcome(self, qpos: np.ndarray, front: np.ndarray | None = None):
         """(frame, camera) after the action: ``front`` (or the front camera rendered at

@@ -142,7 +142,7 @@ class Recorder(SceneLogging):
         self.tally = {"episodes": 0, "asked": 0, "scored": 0, "correct": 0}
         self._last_pose: dict | None = None
         self._pinholes: set[tuple] = set()
-        self._last_image: tuple | None = None  # (frame array, its archetype): see _image
+        self._last_image: list = []  # (frame array, its archetype), newest first: see _image
         self.after_frames = None  # an AfterFrames, set by log_env
         self._pending: tuple | None = None  # an after-action frame not logged yet: see _settle
         self.saved = False  # whether the file sink is open (see _save)

@@ -37,6 +37,7 @@ from asktoact.recording.paths import (
     WORLD_PARTS,
 )
 
+IMAGES_KEPT = 3  # encoded frames kept for reuse: the command, the after and a chase frame
 FRUSTUM_COLOR = {CAMERA_COMMAND: (60, 170, 255, 255), CAMERA_AFTER: (255, 200, 0, 255)}
 ROBOT_HALF_SIZE = (0.254, 0.215, 0.12)  # the Jackal's footprint (sim/constants.FOOTPRINT_HALF)
 
@@ -199,10 +200,13 @@ class SceneLogging:
 
     def _image(self, frame: np.ndarray):
         """The frame's archetype, encoded once: an after-action frame is usually the very array
-        the next command's frame is (the runner reuses it), so its JPEG is reused too."""
-        last = self._last_image
-        if last is not None and last[0] is frame:
-            return last[1]
+        the next command's frame is (the runner reuses it), and a chase-camera frame of a robot
+        that did not move is the one of the episode before, so their JPEGs are reused too (the
+        last few frames are kept, with their arrays, so that ``is`` stays meaningful)."""
+        kept = self._last_image
+        for array, archetype in kept:
+            if array is frame:
+                return archetype
         archetype = image_archetype(frame, self.config.jpeg_quality)
-        self._last_image = (frame, archetype)
+        self._last_image = [(frame, archetype), *kept][:IMAGES_KEPT]
         return archetype

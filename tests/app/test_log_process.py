@@ -204,3 +204,24 @@ def test_a_served_recording_streams_from_the_process(model, env, tmp_path):
     assert [r["index"] for r in _records(path)] == [0, 1]
     with socket.create_connection(("127.0.0.1", port), timeout=5):
         pass  # the server stays up after close, for the viewer, while the run lives
+
+
+def test_a_state_already_rendered_is_not_rendered_again(env):
+    """After-action frames: the same robot state gives the camera's last frame back (the world
+    is static), so a robot that stays facing a wall costs one chase render, not one per
+    episode; any other state renders."""
+    from asktoact.recording.afterframes import AfterFrames
+
+    frames = AfterFrames(env.model, 64, 48)
+    env.reset(seed=0, options={"start": "kitchen hallway"})
+    here = np.array(env.data.qpos)
+    first = frames.render(here, "follow")
+    if first is None:
+        pytest.skip(f"offscreen rendering unavailable here: {frames.error}")
+    assert frames.render(here.copy(), "follow") is first and frames.renders == 1
+    assert frames.render(here, "front") is not first and frames.renders == 2
+    moved = here.copy()
+    moved[0] += 1.0
+    again = frames.render(moved, "follow")
+    assert frames.renders == 3 and not np.array_equal(again, first)
+    frames.close()
