@@ -28,16 +28,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``ask-to-act bench logging``."""
     p.add_argument("--model", default=None, help="model folder (default: the cached demo model)")
     p.add_argument("--episodes", type=positive_int, default=12, help="episodes per round")
-    p.add_argument(
-        "--rounds", type=positive_int, default=3, help="rounds with and without logging each"
-    )
+    p.add_argument("--rounds", type=positive_int, default=20,
+                   help="rounds with and without logging each (alternating; the overheads are "
+                        "paired round by round)")  # fmt: skip
     p.add_argument("--size", default="320x240", help="camera frame size WxH")
     p.add_argument("--jpeg-quality", type=jpeg_quality, default=85, help="0 logs raw RGB frames")
     p.add_argument("--world", default="main")
     p.add_argument("--quality", default="shipped,mujoco",
                    help="render settings to measure, comma-separated: shipped (the default "
                         "settings), mujoco (MuJoCo's default quality: 4x MSAA, shadows)")  # fmt: skip
-    p.add_argument("--mujoco-rounds", type=positive_int, default=1,
+    p.add_argument("--mujoco-rounds", type=positive_int, default=3,
                    help="rounds each way at MuJoCo's default quality (its frames are slow)")
     p.add_argument("--log-process", action=argparse.BooleanOptionalAction, default=True,
                    help="log from the logging process (the default of demo and run); "
@@ -154,25 +154,49 @@ def _measure(args, quality, rounds, size, model, agent, specs, folder, config) -
     env = make_env(args.world, config=SimConfig(width=w, height=h, **QUALITIES[quality]))
     plain, logged, sizes, cpu_off, cpu_on, round_off, round_on = [], [], [], [], [], [], []
     closes: list[float] = []
+    plain_rounds: list[list[dict]] = []  # per round, the episodes' stage seconds
+    logged_rounds: list[list[dict]] = []
     _round(model, agent, env, specs[:2], open_recorder(config(f"{quality}-warm.rrd")))  # warm-up
     for k in range(rounds):
         seconds, cpu, wall = _round(model, agent, env, specs, None)
         plain, cpu_off, round_off = plain + seconds, cpu_off + [cpu], round_off + [wall]
+        plain_rounds.append(seconds)
         path = folder / f"round{k}.rrd"
         rec = open_recorder(config(f"{quality}/{path.name}"))
         seconds, cpu, wall = _round(model, agent, env, specs, rec)
         logged, cpu_on, round_on = logged + seconds, cpu_on + [cpu], round_on + [wall]
+        logged_rounds.append(seconds)
         closes.append(_round.closing)
         sizes.append(path.stat().st_size)
     static = _static_bytes(folder, env, args.jpeg_quality)
     env.close()
     print(f"-- {QUALITY_NAMES[quality]}, {rounds} rounds")
     _report(args, plain, logged, sizes, static, (w, h), (cpu_off, cpu_on), (round_off, round_on))
-    pairs = sorted((b - a) / a * 100 for a, b in zip(round_off, round_on, strict=True))
-    print(f"round overhead, each round against the plain round before it: median "
-          f"{statistics.median(pairs):+.1f}%, from {pairs[0]:+.1f}% to {pairs[-1]:+.1f}%; closing "
-          f"a recording (waits for the last frame, flushes, reads the file back) "
-          f"{statistics.median(closes) * 1e3:.0f} ms, once per file")  # fmt: skip
+    pairs = [(b - a) / a * 100 for a, b in zip(round_off, round_on, strict=True)]
+    ep_pairs = [(statistics.median(s["total"] for s in b) / statistics.median(s["total"] for s in a)
+                 - 1) * 100 for a, b in zip(plain_rounds, logged_rounds, strict=True)]  # fmt: skip
+    for what, values in (("episode wall time (median of the round's episodes)", ep_pairs),
+                         ("round wall time incl. closing the file", pairs)):  # fmt: skip
+        mid, lo, hi = _median_interval(values)
+        verdict = "within" if mid <= 15 else "over"
+        print(f"paired over {len(values)} rounds, {what}: overhead median {mid:+.1f}% "
+              f"(95% bootstrap interval {lo:+.1f}% to {hi:+.1f}%; rounds from {min(values):+.1f}% "
+              f"to {max(values):+.1f}%; {verdict} the 15% target)")  # fmt: skip
+    print(f"closing a recording (waits for the last frame, flushes, reads the file back): "
+          f"{statistics.median(closes) * 1e3:.0f} ms (median), once per file")  # fmt: skip
+
+
+def _median_interval(values: list[float], draws: int = 2000) -> tuple[float, float, float]:
+    """The median of ``values`` and a 95% percentile-bootstrap interval of it (rounds are the
+    resampled unit; seeded, so a rerun on the same numbers gives the same interval)."""
+    import numpy as np
+
+    v = np.asarray(values, dtype=np.float64)
+    if len(v) < 2:
+        return float(np.median(v)), float(v.min()), float(v.max())
+    rng = np.random.default_rng(0)
+    meds = np.median(v[rng.integers(0, len(v), size=(draws, len(v)))], axis=1)
+    return float(np.median(v)), float(np.percentile(meds, 2.5)), float(np.percentile(meds, 97.5))
 
 
 def _report(args, plain, logged, sizes, static, size, cpu, rounds) -> None:
