@@ -39,7 +39,9 @@ REMOTE_CALLS = frozenset({"begin_episode", "log_candidates", "log_decision", "lo
                           "log_action", "log_scene", "log_world", "log_robot", "_log_execution",
                           "end_episode"})  # fmt: skip
 """The recorder methods a :class:`ProcessRecorder` forwards."""
-FLUSH_AFTER = frozenset({"end_episode", "close"})  # a file-only recording writes its batch here
+FLUSH_AFTER = frozenset({"log_action", "end_episode", "close"})
+"""Where a file-only recording writes its batch: before the motion (the command, its frame and
+the decision are logged while the robot moves) and at the episode's end."""
 MAX_BATCH = 64  # calls; a longer batch is written at once
 
 
@@ -153,8 +155,8 @@ class ProcessRecorder:
         self.after_frames = None  # True once the scene is logged: the process renders them
         self.closed, self.saved = False, False
         self.error: str | None = None  # the process ended under us
-        # a file-only recording sends an episode's calls in one write, at its end; a live one
-        # (a viewer watching) sends each call at once
+        # a file-only recording sends an episode's calls in two writes (FLUSH_AFTER); a live
+        # one (a viewer watching) sends each call at once
         self.live = bool(config.spawn or config.serve)
         self.batch: list[tuple] = []
         self.proc = logging_process()
