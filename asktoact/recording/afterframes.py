@@ -59,12 +59,14 @@ class AfterFrames:
         self.renders += 1
         return frame
 
-    def outcome(self, qpos: np.ndarray, front: np.ndarray | None = None):
+    def outcome(self, qpos: np.ndarray, front: np.ndarray | None = None,
+                chase: np.ndarray | None = None):  # fmt: skip
         """(frame, camera) after the action: ``front`` (or the front camera rendered at
-        ``qpos``), or the chase camera's frame when the front one faces a wall."""
+        ``qpos``), or the chase camera's frame (``chase``, or rendered) when the front one faces
+        a wall."""
         frame = front if front is not None else self.render(qpos)
         if frame is not None and frame_is_blank(frame):
-            chase = self.render(qpos, "follow")
+            chase = chase if chase is not None else self.render(qpos, "follow")
             if chase is not None:
                 return chase, "follow"
         return frame, "front"

@@ -30,6 +30,8 @@ import sys
 import threading
 from pathlib import Path
 
+import numpy as np
+
 from asktoact.base import ArtifactError
 from asktoact.recording.config import RecordingConfig
 
@@ -37,7 +39,7 @@ PIPE_BYTES = 1 << 20  # F_SETPIPE_SZ of the call pipe (Linux; elsewhere the syst
 _F_SETPIPE_SZ = 1031
 REMOTE_CALLS = frozenset({"begin_episode", "log_candidates", "log_decision", "log_answer",
                           "log_action", "log_scene", "log_world", "log_robot", "_log_execution",
-                          "end_episode"})  # fmt: skip
+                          "_settle", "end_episode"})  # fmt: skip
 """The recorder methods a :class:`ProcessRecorder` forwards."""
 FLUSH_AFTER = frozenset({"log_action", "end_episode", "close"})
 """Where a file-only recording writes its batch: before the motion (the command, its frame and
@@ -153,6 +155,8 @@ class ProcessRecorder:
         self.spans: list[tuple[float, float]] = []
         self.sim_offset = 0.0
         self.after_frames = None  # True once the scene is logged: the process renders them
+        self._env = None
+        self._last_state = None  # the robot's qpos after the last episode's motion
         self.closed, self.saved = False, False
         self.error: str | None = None  # the process ended under us
         # a file-only recording sends an episode's calls in two writes (FLUSH_AFTER); a live
@@ -203,6 +207,7 @@ class ProcessRecorder:
 
         self._send("log_scene", scene_of(env))
         self.after_frames = True
+        self._env = env  # close renders the last after-action frame with it (_settle_here)
 
     def log_execution(self, result: dict, frame=None, render=None, state=None) -> float:
         """As ``Recorder.log_execution``: a blank front frame's chase frame is rendered here."""
@@ -211,7 +216,27 @@ class ProcessRecorder:
         duration = _duration(result)
         frame, camera, state = after_frame_inputs(frame, render, state, self.after_frames)
         self._send("_log_execution", result, frame, camera, duration, state)
+        self._last_state = state
         return duration
+
+    def _settle_here(self) -> None:
+        """Render the last episode's after-action frame here, with the env's own renderer,
+        while the process finishes what it was sent (it would render it at close, after all
+        else). Not when the robot moved since, or nothing renders: then the process does."""
+        from asktoact.base import AskToActError
+        from asktoact.recording.scene import frame_is_blank
+
+        env, state, self._last_state = self._env, self._last_state, None
+        if env is None or state is None:
+            return
+        try:
+            if not np.array_equal(np.asarray(env.data.qpos, dtype=np.float64), state):
+                return
+            front = env.render("front")
+            chase = env.render("follow") if frame_is_blank(front) else None
+        except AskToActError:
+            return
+        self._send("_settle", front, state, chase)
 
     def end_episode(self, record: dict, duration: float) -> None:
         """As ``Recorder.end_episode``; the episode's span on sim time is kept here too."""
@@ -236,6 +261,7 @@ class ProcessRecorder:
         if self.closed:
             return
         if self.error is None:
+            self._settle_here()
             self._send("close")
             try:
                 value = self.proc.wait("closed", self.rid)

@@ -323,15 +323,17 @@ class Recorder(SceneLogging):
         self.worker.call(self._log_execution, result, frame, camera, duration, state)
         return duration
 
-    def _settle(self, frame: np.ndarray | None, state) -> None:
+    def _settle(self, frame: np.ndarray | None, state, chase: np.ndarray | None = None) -> None:
         """Log the pending after-action frame (on the worker): the next command's ``frame``
-        when it shows the same ``state``, else one rendered from the pending state."""
+        (and the ``chase`` camera's, when given) when it shows the same ``state``, else one
+        rendered from the pending state."""
         if self._pending is None:
             return
         qpos, end, duration, episode, offset = self._pending
         self._pending = None
         same = frame is not None and state is not None and np.array_equal(state, qpos)
-        after, camera = self.after_frames.outcome(qpos, frame if same else None)
+        after, camera = self.after_frames.outcome(qpos, frame if same else None,
+                                                  chase if same else None)  # fmt: skip
         if after is None:
             return
         now = (self.episode, self.sim_offset)

@@ -225,3 +225,22 @@ def test_a_state_already_rendered_is_not_rendered_again(env):
     again = frames.render(moved, "follow")
     assert frames.renders == 3 and not np.array_equal(again, first)
     frames.close()
+
+
+def test_the_last_after_frame_is_logged_whoever_renders_it(model, env, tmp_path):
+    """At close the run renders the last episode's after-action frame with its own renderer
+    while the process catches up; when the robot moved since (a reset), the process renders the
+    state the episode ended in. Either way the frame is the state the episode ended in."""
+    agent = AskToAct(policy=ThresholdPolicy(0.5), mechanism="prune", k=5)
+    frames = {}
+    for case in ("still", "moved"):
+        path = tmp_path / f"{case}.rrd"
+        env.reset(seed=0, options={"start": "kitchen hallway"})
+        with P.open_recorder(R.RecordingConfig(path=str(path))) as rec:
+            EpisodeRunner(model, agent, env, OracleAnswers(), rec).run(SPECS[0])
+            if case == "moved":
+                env.reset(seed=0, options={"start": "foyer"})
+        after = [r for r in R.read_recording(path)[R.CAMERA_AFTER] if r.get("EncodedImage:blob")]
+        assert [r["episode"] for r in after] == [0]
+        frames[case] = bytes(after[0]["EncodedImage:blob"][0])
+    assert frames["still"] == frames["moved"]  # the same end state, the same JPEG
