@@ -37,8 +37,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quality", default="shipped,mujoco",
                    help="render settings to measure, comma-separated: shipped (the default "
                         "settings), mujoco (MuJoCo's default quality: 4x MSAA, shadows)")  # fmt: skip
-    p.add_argument("--mujoco-rounds", type=positive_int, default=3,
-                   help="rounds each way at MuJoCo's default quality (its frames are slow)")
+    p.add_argument(
+        "--mujoco-rounds",
+        type=positive_int,
+        default=3,
+        help="rounds each way at MuJoCo's default quality (its frames are slow)",
+    )
     p.add_argument("--log-process", action=argparse.BooleanOptionalAction, default=True,
                    help="log from the logging process (the default of demo and run); "
                         "--no-log-process logs from a worker thread of this process")  # fmt: skip

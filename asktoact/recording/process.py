@@ -6,8 +6,10 @@ Why a process and not only a thread: each logging call is Python work inside rer
 JPEG encode and the after-action render, about 12 ms of CPU per demo episode. On a worker thread
 of the run's own process that work holds the GIL the episode thread needs, so it adds to the
 episode's wall time almost one for one, even with a free core (``bench logging`` on the idle
-2-core machine: +49%). In a process of its own it runs beside the episode on the other core; the
-episode thread only pickles each call's arguments into a pipe (a raw frame is one copy).
+2-core machine: +49% to +56%). In a process of its own it runs beside the episode on the other
+core, at idle priority (:func:`_background`); the episode thread only pickles the calls into a
+pipe, an episode's in two writes (:data:`FLUSH_AFTER`; a raw frame is one copy), and at close
+renders the last after-action frame itself while the process catches up.
 
 One logging process serves every recording of the Python process that started it, one after
 another or several at once. It starts with the first recording (``python -m
@@ -70,8 +72,11 @@ class LoggingProcess:
         replies_r, replies_w = os.pipe()
         _widen(calls_w)
         cmd = [sys.executable, "-m", "asktoact.recording.process", str(calls_r), str(replies_w)]
-        env = {**os.environ, "RERUN_ANALYTICS": os.environ.get("RERUN_ANALYTICS", "false"),
-               "LP_NUM_THREADS": "1"}  # Mesa llvmpipe: its renders need no second thread
+        env = {
+            **os.environ,
+            "RERUN_ANALYTICS": os.environ.get("RERUN_ANALYTICS", "false"),
+            "LP_NUM_THREADS": "1",
+        }  # Mesa llvmpipe: its renders need no second thread
         try:  # what it prints goes to stderr: the run's stdout stays machine-readable
             self.proc = subprocess.Popen(cmd, pass_fds=(calls_r, replies_w), env=env,
                                          stdin=subprocess.DEVNULL, stdout=2)  # fmt: skip
@@ -352,6 +357,7 @@ def serve(calls, replies) -> None:
     recorders: dict[int, object] = {}
     failed: dict[int, BaseException] = {}
     live: list = []  # closed recorders with a viewer stream: it stays up while the run lives
+
     def call(rid: int, name: str, args: tuple, kwargs: dict) -> None:
         if name == "cpu":
             import time

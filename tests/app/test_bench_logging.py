@@ -26,8 +26,17 @@ def test_bench_logging_measures_both_qualities(tmp_path, capsys):
     assert "-- shipped render settings, 2 rounds" in out
     assert "-- MuJoCo's default render quality (4x MSAA, shadows), 3 rounds" in out
     assert "logged from the logging process" in out
-    assert len(re.findall(r"^paired over 2 rounds, round wall time incl\. closing the file: "
-                          r"overhead median [-+][\d.]+% \(95% bootstrap interval", out, re.M)) == 1
+    assert (
+        len(
+            re.findall(
+                r"^paired over 2 rounds, round wall time incl\. closing the file: "
+                r"overhead median [-+][\d.]+% \(95% bootstrap interval",
+                out,
+                re.M,
+            )
+        )
+        == 1
+    )
     for line in re.findall(r"^episode wall time.*$", out, re.M):
         without, with_ = (float(v) for v in re.findall(r"Rerun ([\d.]+) ms", line))
         assert without > 0 and with_ > 0

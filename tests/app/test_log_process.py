@@ -93,14 +93,21 @@ def test_the_process_records_what_a_thread_records(model, env, tmp_path):
     assert not list(tmp_path.glob(".*.part"))
 
 
-def test_ctrl_c_does_not_end_the_logging_process(model, env, tmp_path):
-    path = tmp_path / "run.rrd"
+def _one_episode_in(model, env, path):
+    """(recorder, runner) after one episode recorded from the logging process, which is up and
+    has read every call so far."""
     env.reset(seed=0, options={"start": "kitchen hallway"})
     agent = AskToAct(policy=ThresholdPolicy(0.5), mechanism="prune", k=5)
     rec = P.open_recorder(R.RecordingConfig(path=str(path)))
     runner = EpisodeRunner(model, agent, env, OracleAnswers(), rec)
     runner.run(SPECS[0])
-    rec.cpu_seconds()  # the process is up and has read the calls so far
+    rec.cpu_seconds()
+    return rec, runner
+
+
+def test_ctrl_c_does_not_end_the_logging_process(model, env, tmp_path):
+    path = tmp_path / "run.rrd"
+    rec, runner = _one_episode_in(model, env, path)
     os.kill(P.logging_process().proc.pid, signal.SIGINT)  # what Ctrl-C sends the whole group
     runner.run(SPECS[1])
     rec.close()
@@ -115,12 +122,7 @@ def _records(path):
 
 def test_a_dead_logging_process_is_a_clear_error_and_leaves_no_file(model, env, tmp_path):
     path = tmp_path / "run.rrd"
-    env.reset(seed=0, options={"start": "kitchen hallway"})
-    agent = AskToAct(policy=ThresholdPolicy(0.5), mechanism="prune", k=5)
-    rec = P.open_recorder(R.RecordingConfig(path=str(path)))
-    runner = EpisodeRunner(model, agent, env, OracleAnswers(), rec)
-    runner.run(SPECS[0])
-    rec.cpu_seconds()
+    rec, runner = _one_episode_in(model, env, path)
     proc = P.logging_process().proc
     proc.kill()
     proc.wait()
