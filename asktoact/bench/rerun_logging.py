@@ -66,10 +66,10 @@ def _cpu(recorder) -> float:
     return time.process_time() + child
 
 
-def _round(model, agent, env, specs, recorder) -> tuple[list[dict], float, float]:
+def _round(model, agent, env, specs, recorder) -> tuple[list[dict], float, float, float]:
     """Per-episode stage seconds, the CPU seconds of the round per episode (rerun's background
-    threads and the logging process included), and the round's wall seconds per episode
-    including the recorder's close (which waits for everything to be logged)."""
+    threads and the logging process included), the round's wall seconds per episode including
+    the recorder's close (which waits for everything to be logged), and the close's seconds."""
     from asktoact.episodes.runner import EpisodeRunner, ScriptedAnswers
 
     cpu0, wall0 = _cpu(recorder), time.perf_counter()
@@ -78,10 +78,10 @@ def _round(model, agent, env, specs, recorder) -> tuple[list[dict], float, float
     closing = time.perf_counter()
     if recorder is not None:
         recorder.close()
-    wall, cpu = time.perf_counter() - wall0, _cpu(recorder) - cpu0
-    _round.closing = time.perf_counter() - closing  # the last round's close, for the report
+    end = time.perf_counter()
+    cpu = _cpu(recorder) - cpu0
     n = len(specs)
-    return [r.seconds for r in results], cpu / n, wall / n
+    return [r.seconds for r in results], cpu / n, (end - wall0) / n, end - closing
 
 
 def _static_bytes(folder: Path, env, jpeg: int) -> int:
@@ -162,15 +162,15 @@ def _measure(args, quality, rounds, size, model, agent, specs, folder, config) -
     logged_rounds: list[list[dict]] = []
     _round(model, agent, env, specs[:2], open_recorder(config(f"{quality}-warm.rrd")))  # warm-up
     for k in range(rounds):
-        seconds, cpu, wall = _round(model, agent, env, specs, None)
+        seconds, cpu, wall, _ = _round(model, agent, env, specs, None)
         plain, cpu_off, round_off = plain + seconds, cpu_off + [cpu], round_off + [wall]
         plain_rounds.append(seconds)
         path = folder / f"round{k}.rrd"
         rec = open_recorder(config(f"{quality}/{path.name}"))
-        seconds, cpu, wall = _round(model, agent, env, specs, rec)
+        seconds, cpu, wall, closing = _round(model, agent, env, specs, rec)
         logged, cpu_on, round_on = logged + seconds, cpu_on + [cpu], round_on + [wall]
         logged_rounds.append(seconds)
-        closes.append(_round.closing)
+        closes.append(closing)
         sizes.append(path.stat().st_size)
     static = _static_bytes(folder, env, args.jpeg_quality)
     env.close()

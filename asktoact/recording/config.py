@@ -24,8 +24,13 @@ class RecordingConfig:
     log_process: bool = True  # open_recorder: log from a process of its own (process.py)
     keep_empty: bool = False  # write the file even when no episode was recorded
 
+    @property
+    def live(self) -> bool:
+        """True when a viewer watches: the stream goes to a spawned viewer or a served port."""
+        return bool(self.spawn or self.serve)
+
     def __post_init__(self):
-        if self.path is None and not (self.spawn or self.serve):
+        if self.path is None and not self.live:
             raise ValueError("a recording needs a path, --spawn or --serve")
         if self.path is not None and not str(self.path).endswith(".rrd"):
             raise ValueError(f"recording path must end in .rrd, got {self.path!r}")

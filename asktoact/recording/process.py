@@ -166,14 +166,14 @@ class ProcessRecorder:
         self.error: str | None = None  # the process ended under us
         # a file-only recording sends an episode's calls in two writes (FLUSH_AFTER); a live
         # one (a viewer watching) sends each call at once
-        self.live = bool(config.spawn or config.serve)
+        self.live = config.live
         self.batch: list[tuple] = []
         self.proc = logging_process()
         with _START:
             self.rid, self.proc.next_id = self.proc.next_id, self.proc.next_id + 1
         # the process's recorder runs every call at once: the process is its worker
         self._send("open", replace(config, threaded_frames=False))
-        self._urls: dict[str, str] | None = None if (config.spawn or config.serve) else {}
+        self._urls: dict[str, str] | None = None if self.live else {}  # live: the process's
 
     @property
     def urls(self) -> dict[str, str]:
@@ -366,11 +366,11 @@ def serve(calls, replies) -> None:
         elif name == "open":
             try:
                 recorders[rid] = _open(*args)
-                if recorders[rid].config.spawn or recorders[rid].config.serve:
+                if recorders[rid].config.live:
                     _reply(replies, "opened", rid, recorders[rid].urls)
             except BaseException as exc:  # close raises it; a live stream's URLs now
                 failed[rid] = exc
-                if args[0].spawn or args[0].serve:
+                if args[0].live:
                     _reply(replies, "opened", rid, exc)
         elif name == "close":
             _reply(replies, "closed", rid, _close(recorders.pop(rid, None), failed.pop(rid, None),
@@ -451,7 +451,7 @@ def _close(rec, error: BaseException | None, live: list) -> dict:
         except BaseException as exc:
             out["error"] = exc
     out["warnings"], out["saved"] = said.getvalue(), bool(rec.saved)
-    if rec.config.spawn or rec.config.serve:
+    if rec.config.live:
         live.append(rec)
     return out
 

@@ -159,7 +159,7 @@ class Recorder(SceneLogging):
         cfg, bp = self.config, blueprint(self.config.focus)
         if cfg.path is not None:
             Path(cfg.path).parent.mkdir(parents=True, exist_ok=True)
-        if cfg.path is not None and not (cfg.spawn or cfg.serve):
+        if cfg.path is not None and not cfg.live:
             return  # the file opens at the first episode (_save): a run without one leaves
             # an existing file as it was; until then rerun buffers the stream in memory
         sinks: list = [rr.FileSink(str(self.part.path))] if self.part is not None else []
@@ -178,7 +178,7 @@ class Recorder(SceneLogging):
     @property
     def file_only(self) -> bool:
         """True when the recording goes to a file and nowhere else (its opening is deferred)."""
-        return self.config.path is not None and not (self.config.spawn or self.config.serve)
+        return self.config.path is not None and not self.config.live
 
     def _save(self) -> None:
         """Open the file sink (the one write path of a file-only recording) with the blueprint,
@@ -225,7 +225,7 @@ class Recorder(SceneLogging):
             self.stream.flush()
         except RuntimeError as exc:  # a viewer closed or unreachable: the file still completes
             print(f"warning: rerun stream: {exc}", file=sys.stderr)
-        if not (self.config.serve or self.config.spawn):
+        if not self.config.live:
             self.stream.disconnect()
         else:  # drops only the file-like sink of the tee, the streaming ones stay live
             rerun_bindings.finalize_deferred_sinks(recording=self.stream.to_native())
