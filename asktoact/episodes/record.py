@@ -25,6 +25,9 @@ from asktoact.io import iter_jsonl
 SCHEMA_VERSION = 1
 """Version of the record's layout, written as ``schema_version`` on every line."""
 
+OMITTED_WHEN_NONE = ("parts",)
+"""Optional fields :meth:`EpisodeRecord.to_dict` leaves out when they are None."""
+
 EPISODES_FILE = "episodes.jsonl"
 """The file name every command that writes episode records uses inside its output folder."""
 
@@ -67,6 +70,10 @@ class EpisodeRecord:
     # the words grounded when they differ from what was said: the command with its
     # self-repairs applied ("turn right, I mean left" -> "turn left"); None: the instruction
     grounded_text: str | None = None
+    # a parts model's per-part distributions of the command (grounding/parts_view.py: each
+    # part's top values per clause, the command's photo and clause count, each head's top
+    # classes); None, and not written, for a model without parts
+    parts: dict | None = None
     schema_version: int = SCHEMA_VERSION
     extra: dict = field(default_factory=dict, repr=False)  # keys this version does not know
 
@@ -79,6 +86,9 @@ class EpisodeRecord:
         """The record as plain JSON-ready data (one line of ``episodes.jsonl``)."""
         out = asdict(self)
         extra = out.pop("extra")
+        for name in OMITTED_WHEN_NONE:  # a record of a model without parts reads as before
+            if out.get(name) is None:
+                out.pop(name, None)
         return {**extra, **out}
 
     @classmethod

@@ -51,6 +51,7 @@ from asktoact.episodes.dialogue import (
 from asktoact.episodes.record import EpisodeRecord
 from asktoact.grounding.labels import actions_of, canonicalize, normalize_text, split_clauses
 from asktoact.grounding.observations import needs_observations
+from asktoact.grounding.parts_view import command_parts
 from asktoact.grounding.reader import command_text
 from asktoact.grounding.replies import stated_slots
 from asktoact.policy.choice import LABEL_SLOT, named_option
@@ -201,6 +202,9 @@ class EpisodeRunner:
         # the one reader of corrections; the record keeps both what was said and what was used
         text = command_text(spec.instruction)
         probs = self._probs(text, frame if self.config.use_frames else None)
+        parts = command_parts(
+            self.model, text, self._observation(frame if self.config.use_frames else None)
+        )
         t["grounding"] = time.perf_counter()
         decision = self.agent.decide(probs, self.classes, text, outcomes=self._outcomes(probs))
         if self.reject is not None and not decision.asked and not meaningless(text):
@@ -257,13 +261,14 @@ class EpisodeRunner:
         t["policy"] = time.perf_counter()
         asked = decision.asked and not (refused or place or thing)  # a question really asked
         speech = getattr(self.answers, "drain_speech", list)()  # spoken demo, --speak
-        self._log_before(index, spec, decision, answer, final, frame, asked, said, speech)
+        self._log_before(index, spec, decision, answer, final, frame, asked, said, speech, parts)
         t["log_before"] = time.perf_counter()
         executed = execute_label(self.env, final)  # NO_ACTION holds still: nothing moves
         self._dialogue = {"prev_instruction": text, "prev_label": final}
         t["execute"] = time.perf_counter()
         result = self._result(index, spec, decision, answer, final, executed)
         result.grounded_text = text if text != spec.instruction else None
+        result.parts = parts
         result.status = status or result.status
         if status is None:  # what it did, and how it ended: said after every episode it ran
             said = [*said, voice.report(final, result.status, executed.to_dict(), self.places)]
@@ -351,7 +356,7 @@ class EpisodeRunner:
 
     # ------------------------------------------------------------ logging and records
     def _log_before(
-        self, index, spec, decision, answer, final, frame, asked, said, speech=()
+        self, index, spec, decision, answer, final, frame, asked, said, speech=(), parts=None
     ) -> None:
         rec = self.recorder
         if rec is None:
@@ -367,6 +372,8 @@ class EpisodeRunner:
         rec.log_candidates(
             decision.top_labels, decision.top_probs, decision.margin, decision.entropy, self._tau()
         )
+        if parts is not None:  # a parts model: each part's top values beside the candidates
+            rec.log_parts(parts)
         q = decision.question if asked else None
         rec.log_decision(asked, q.text if q else None, q.slot if q else None)
         if asked:

@@ -54,6 +54,11 @@ class EpisodeRecorder(Protocol):
         """The top-k candidates and the ask signals."""
         ...
 
+    def log_parts(self, parts: dict) -> None:
+        """A parts model's per-part distributions of the command (the episode record's
+        ``parts``, grounding/parts_view.py): one table per part beside the candidates."""
+        ...
+
     def log_decision(
         self, asked: bool, question: str | None = None, slot: str | None = None
     ) -> None:
@@ -104,6 +109,7 @@ RECORDER_METHODS = (
     "log_env",
     "begin_episode",
     "log_candidates",
+    "log_parts",
     "log_decision",
     "log_answer",
     "log_speech",

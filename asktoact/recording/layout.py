@@ -104,6 +104,8 @@ def blueprint(focus: Sequence[float] | None = None) -> rrb.Blueprint:
     candidates = rrb.Tabs(
         rrb.TextDocumentView(origin=P.CANDIDATES_TABLE, name="Top-k candidates"),
         rrb.BarChartView(origin=P.CANDIDATES_PROBS, name="Top-k probabilities (x: rank)"),
+        # a parts model's per-part distributions (empty for other models)
+        rrb.TextDocumentView(origin=P.CANDIDATES_PARTS_TABLE, name="Parts"),
         *_speech_tabs(),  # demo --audio / --speak: empty tabs otherwise, behind the first
     )
     dialogue = rrb.TextLogView(

@@ -36,6 +36,16 @@ DIALOGUE = "dialogue"  # one entity, so lines at the same time keep the order th
 CANDIDATES = "candidates"
 CANDIDATES_PROBS = "candidates/probs"  # bar chart (x = rank 1..k)
 CANDIDATES_TABLE = "candidates/table"  # markdown: rank, probability, a bar, the label
+CANDIDATES_PARTS = "candidates/parts"  # a parts model's per-part distributions (below)
+CANDIDATES_PARTS_TABLE = "candidates/parts/all"  # markdown: every part's top values, per clause
+
+
+def part_entity(part: str) -> str:
+    """The entity of one part's top values (markdown: clause, value, probability, a bar):
+    ``candidates/parts/kind`` ... ``candidates/parts/clauses`` (grounding/parts_view.py)."""
+    return f"{CANDIDATES_PARTS}/{part}"
+
+
 SIGNALS = "signals"
 SIGNAL_MARGIN = "signals/margin"
 SIGNAL_ENTROPY = "signals/entropy"

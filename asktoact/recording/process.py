@@ -44,7 +44,7 @@ from asktoact.recording.interface import EpisodeRecorder
 
 PIPE_BYTES = 1 << 20  # F_SETPIPE_SZ of the call pipe (Linux; elsewhere the system's default)
 _F_SETPIPE_SZ = 1031
-REMOTE_CALLS = frozenset({"begin_episode", "log_candidates", "log_decision", "log_answer",
+REMOTE_CALLS = frozenset({"begin_episode", "log_candidates", "log_parts", "log_decision", "log_answer",
                           "log_action", "log_speech", "log_scene", "log_world", "log_robot", "_log_execution",
                           "_settle", "end_episode"})  # fmt: skip
 """The recorder methods the logging process runs when a :class:`ProcessRecorder` sends them
@@ -232,6 +232,10 @@ class ProcessRecorder:
     ) -> None:
         """As ``Recorder.log_candidates``, in the logging process."""
         self._send("log_candidates", labels, probs, margin, entropy, tau)
+
+    def log_parts(self, parts: dict) -> None:
+        """As ``Recorder.log_parts``, in the logging process."""
+        self._send("log_parts", parts)
 
     def log_decision(
         self, asked: bool, question: str | None = None, slot: str | None = None

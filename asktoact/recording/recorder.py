@@ -14,7 +14,9 @@ run in one place; ``ask-to-act view --episode N`` jumps to one, ``--video`` expo
 - ``dialogue`` text lines in order: episode header, command, question, answer, action, status,
   gold and correctness (when the gold label is known);
 - ``candidates/table`` the top-k as a markdown table of labelled bars, ``candidates/probs`` a
-  bar chart over rank;
+  bar chart over rank; with a parts model, ``candidates/parts/<part>`` each part's top values
+  (kind, direction, amount, unit, heading, mode, target, photo, clauses) and
+  ``candidates/parts/all`` all of them with each part head's top classes;
 - ``signals/{margin,entropy,tau,asked}`` (``asked`` as markers) and ``progress/{accuracy,
   ask_rate}`` running over episodes;
 - ``episodes`` the episode index (one row per episode) and ``episode/record`` the whole record.
@@ -58,6 +60,7 @@ from asktoact.recording.paths import (  # noqa: E402
     APPLICATION_ID,
     CAMERA_AFTER,
     CAMERA_COMMAND,
+    CANDIDATES_PARTS_TABLE,
     CANDIDATES_PROBS,
     CANDIDATES_TABLE,
     DIALOGUE,
@@ -74,6 +77,7 @@ from asktoact.recording.paths import (  # noqa: E402
     TIMELINE_SIM,
     TRAIL,
     TRAJECTORY,
+    part_entity,
 )
 from asktoact.recording.rows import candidates_markdown  # noqa: E402
 from asktoact.recording.scene_log import PATH_COLOR, TRAIL_COLOR, SceneLogging  # noqa: E402
@@ -314,6 +318,19 @@ class Recorder(SceneLogging, SpeechLogging):
         s.log(SIGNAL_MARGIN, rr.Scalars(float(margin)))
         s.log(SIGNAL_ENTROPY, rr.Scalars(float(entropy)))
         s.log(SIGNAL_TAU, rr.Scalars(float(tau)))
+
+    @_on_worker
+    def log_parts(self, parts: dict) -> None:
+        """A parts model's per-part distributions: one markdown table of labelled bars per
+        part (``candidates/parts/<part>``) and all of them in ``candidates/parts/all``."""
+        from asktoact.grounding.parts_view import PARTS_SHOWN
+
+        s = self.stream
+        for part in PARTS_SHOWN:
+            doc = rows.part_markdown(parts, part)
+            s.log(part_entity(part), rr.TextDocument(doc, media_type="text/markdown"))
+        doc = rows.parts_markdown(parts)
+        s.log(CANDIDATES_PARTS_TABLE, rr.TextDocument(doc, media_type="text/markdown"))
 
     @_on_worker
     def log_decision(

@@ -200,3 +200,39 @@ def candidates_markdown(labels: Sequence[str], probs: Sequence[float], width: in
         bar = "█" * int(round(float(p) * width)) or "▏"
         rows.append(f"| {i} | {float(p):.3f} | `{bar}` | {safe} |")
     return "\n".join(rows)
+
+
+def part_markdown(parts: dict, part: str, width: int = 20) -> str:
+    """One part's top values (grounding/parts_view.py's record form) as a markdown table of
+    labelled bars: where (clause 1, ..., or command), probability, a bar, the value."""
+    from asktoact.grounding.parts_view import part_rows
+
+    rows = [f"**{part}**", "", "| where | p | | value |", "|---|---|---|---|"]
+    for where, value, p in part_rows(parts, part):
+        bar = "█" * int(round(p * width)) or "▏"
+        safe = str(value).replace("|", "\\|")
+        rows.append(f"| {where} | {p:.3f} | `{bar}` | {safe} |")
+    return "\n".join(rows)
+
+
+def parts_markdown(parts: dict) -> str:
+    """Every part's top values in one markdown table (one row per clause and part), then each
+    part head's own top classes."""
+    from asktoact.grounding.parts_view import PARTS_SHOWN, part_rows
+
+    def cell(items) -> str:
+        return ", ".join(f"{v} {p:.2f}" for v, p in items).replace("|", "\\|") or "—"
+
+    title = f"per-part distributions ({parts.get('source', '?')})"
+    rows = [title, "", "| part | where | top values (p) |", "|---|---|---|"]
+    for part in PARTS_SHOWN:
+        by_where: dict[str, list] = {}
+        for where, value, p in part_rows(parts, part):
+            by_where.setdefault(where, []).append((value, p))
+        for where, items in by_where.items():
+            rows.append(f"| {part} | {where} | {cell(items)} |")
+    heads = parts.get("heads") or {}
+    if heads:
+        rows += ["", "| head | top classes (p) |", "|---|---|"]
+        rows += [f"| {h} | {cell(d.items())} |" for h, d in heads.items()]
+    return "\n".join(rows)
