@@ -84,7 +84,20 @@ FUSION_FLAGS = {
 }
 # parts (issue 22): the TF-IDF flags, and where command-time poses come from
 PARTS_FLAGS = {**TFIDF_FLAGS, "frames": "frames", "context": "context",
-               "context_weight": "context_weight", "threads": "threads"}  # fmt: skip
+               "context_weight": "context_weight", "threads": "threads",
+               "encoder": "encoder", "encoder_whole": "encoder_whole"}  # fmt: skip
+PARTS_CONFIG = "asktoact.grounding.models.parts:PartsConfig"
+PARTS_OPTIONS = {
+    "encoder": (
+        "parts: text features of the heads: tfidf (n-grams), minilm (n-grams plus the frozen "
+        "offline all-MiniLM-L6-v2 sentence embedding) or minilm-only",
+        str,
+    ),
+    "encoder_whole": (
+        "parts: with --encoder minilm the whole-label head reads the MiniLM block too (slow)",
+        bool,
+    ),
+}
 KIND_FLAGS = {"tfidf_image": {**TFIDF_FLAGS, **IMAGE_FLAGS, "threads": "threads"},
               "fusion": FUSION_FLAGS, "parts": PARTS_FLAGS}  # fmt: skip
 
@@ -142,8 +155,8 @@ def _register_train(sub: argparse._SubParsersAction) -> None:
 
 def _register_multimodal(p: argparse.ArgumentParser) -> None:
     m = p.add_argument_group(
-        "multimodal: tfidf_image, fusion; parts reads --frames, --context "
-        "and --context-weight (docs/grounding.md)"
+        "multimodal: tfidf_image, fusion; parts reads --frames, --context, "
+        "--context-weight and --encoder (docs/grounding.md)"
     )
     m.add_argument(
         "--image-encoder",
@@ -169,6 +182,7 @@ def _register_multimodal(p: argparse.ArgumentParser) -> None:
             "context_weight": ("tfidf_image: scale of each context block", nonneg_float),
         },
     )
+    add_lazy_config_options(m, PARTS_CONFIG, PARTS_OPTIONS)
     add_lazy_config_options(
         m,
         FUSION_CONFIG,
@@ -193,11 +207,15 @@ def _config(args: argparse.Namespace) -> dict:
             "image_weight",
             "context_weight",
             "freeze_text",
+            "encoder",
+            "encoder_whole",
         )
         if getattr(args, d) is not None
     ]
     if multimodal:
-        raise AskToActError(f"flags for --model tfidf_image/fusion only: {', '.join(multimodal)}")
+        raise AskToActError(
+            f"flags for --model tfidf_image/fusion/parts only: {', '.join(multimodal)}"
+        )
     flags = TRANSFORMER_FLAGS if args.model == "transformer" else TFIDF_FLAGS
     config = {
         field: getattr(args, dest)
@@ -223,6 +241,7 @@ def _multimodal_config(args: argparse.Namespace) -> dict:
         **TFIDF_FLAGS,
         **IMAGE_FLAGS,
         **FUSION_FLAGS,
+        **PARTS_FLAGS,
         "recipe": "recipe",
         "baseline": "baseline",
     }

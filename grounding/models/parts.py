@@ -1,7 +1,8 @@
 """The parts model: per-part heads on the command's features, composed into labels.
 
 Features (one matrix for every head): the TF-IDF word and character n-grams of the command (as
-``tfidf``), how many numbers it says, and, with ``context``, indicators of the command-time
+``tfidf``; with ``encoder`` = minilm also, or with minilm-only instead, the frozen offline MiniLM
+sentence embedding, :mod:`.parts_encoder`), how many numbers it says, and, with ``context``, indicators of the command-time
 state (room, heading, the turn a named compass heading implies, each crossed with the
 command's words; :mod:`.parts_features`). Heads (:mod:`.parts_universe`): a whole-label head
 over the training labels, and one multinomial logistic regression per part, each trained on the
@@ -21,7 +22,7 @@ TextClassifier contract); :meth:`PartsClassifier.predict_parts` gives the per-pa
 distributions (:class:`~asktoact.grounding.parts.PartsPrediction`) for part questions.
 
 Storage (no pickle): ``vocab.json`` (n-gram vocabularies), ``parts.json`` (context terms, head
-classes, the whole-label vocabulary and the chosen combination), ``weights.safetensors`` (idf
+classes, the whole-label vocabulary, the chosen combination and the text encoder), ``weights.safetensors`` (idf
 vectors, each head's coefficients and intercepts) and ``model.json`` listing the universe.
 """
 
@@ -49,6 +50,15 @@ from asktoact.grounding.models.base import (
     write_manifest,
 )
 from asktoact.grounding.models.parts_combination import choose, combined_scores
+from asktoact.grounding.models.parts_encoder import (
+    ENCODERS,
+    SentenceEncoder,
+    check_encoder_meta,
+    encoder_block,
+    encoder_meta,
+    uses_minilm,
+    uses_tfidf,
+)
 from asktoact.grounding.models.parts_features import (
     ContextVocabulary,
     amount_target,
@@ -95,6 +105,13 @@ class PartsConfig(TfidfConfig):
     head_max_iter: int = 200
     whole_context: bool = False  # the whole-label head reads the context block too (slower)
     context_triples: bool = False  # also room x heading x side word ("on your right") crosses
+    # text features of every head: tfidf (n-grams), minilm (n-grams plus the frozen offline
+    # all-MiniLM-L6-v2 sentence embedding, mean-pooled and normalised) or minilm-only
+    encoder: str = "tfidf"
+    encoder_weight: float = 1.0  # norm of the MiniLM block (a TF-IDF block has norm 1)
+    # the whole-label head reads the MiniLM block too (with minilm; 8x its training time on the
+    # paper split for no gain, docs/grounding.md); minilm-only always gives it the block
+    encoder_whole: bool = False
     # the chosen combination (set by fit on validation; a saved model keeps its own)
     whole_weight: float = 1.0
     parts_weight: float = 0.5
@@ -107,6 +124,8 @@ class PartsConfig(TfidfConfig):
             raise ValueError("context_weight >= 0, context_min_count >= 1 and head_C > 0")
         if self.head_max_iter < 1:
             raise ValueError("head_max_iter must be >= 1")
+        if self.encoder not in ENCODERS or self.encoder_weight <= 0:
+            raise ValueError(f"encoder must be one of {', '.join(ENCODERS)}; encoder_weight > 0")
         if self.temperature <= 0 or self.whole_weight < 0 or self.parts_weight < 0:
             raise ValueError("temperature > 0 and whole/parts weights >= 0 are required")
 
@@ -155,6 +174,7 @@ class PartsClassifier(TextClassifier):
         self.head_classes: dict[str, list[str]] = {}
         self._vectorizers: list[TfidfVectorizer] = []
         self._context = ContextVocabulary()
+        self._sentence: SentenceEncoder | None = None  # the MiniLM block's encoder, when used
         self._weights: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._stack: tuple | None = None  # every head's coefficients in one matrix
         self._index: UniverseIndex | None = None
@@ -180,6 +200,7 @@ class PartsClassifier(TextClassifier):
     def _features(self, texts: Sequence[str], obs: Sequence) -> sp.csr_matrix:
         blocks = [v.transform(list(texts)) for v in self._vectorizers]
         cfg = self.config
+        blocks += self._encoder_blocks(texts)
         tokens = [
             number_tokens(t) + (context_tokens(t, o, cfg.context_triples) if cfg.context else [])
             for t, o in zip(texts, obs, strict=True)
@@ -190,7 +211,7 @@ class PartsClassifier(TextClassifier):
     def _fit_features(self, texts: list[str], obs: list) -> sp.csr_matrix:
         cfg = self.config
         self._vectorizers = []
-        for params in cfg.vectorizer_params():
+        for params in cfg.vectorizer_params() if uses_tfidf(cfg.encoder) else []:
             kwargs = dict(params, ngram_range=tuple(params["ngram_range"]), min_df=cfg.min_df)
             if kwargs["analyzer"] != "word":
                 kwargs.pop("token_pattern")
@@ -201,6 +222,31 @@ class PartsClassifier(TextClassifier):
         ]
         self._context = ContextVocabulary.fit(tokens, cfg.context_weight, cfg.context_min_count)
         return self._features(texts, obs)
+
+    def _encoder_blocks(self, texts: Sequence[str]) -> list[sp.csr_matrix]:
+        """The MiniLM block (:mod:`.parts_encoder`) when the encoder setting asks for it."""
+        if not uses_minilm(self.config.encoder):
+            return []
+        if self._sentence is None:
+            self._sentence = SentenceEncoder(threads=self.config.threads)
+        start = time.perf_counter()
+        block = encoder_block(self._sentence, texts, self.config.encoder_weight)
+        if self.log is not None and time.perf_counter() - start > 1.0:
+            self.log(
+                f"parts: MiniLM embedded {len(texts)} commands in "
+                f"{time.perf_counter() - start:.1f} s"
+            )
+        return [block]
+
+    def _text_width(self, whole: bool = False) -> int:
+        """Columns of the text features (n-grams, then the MiniLM block); ``whole``: those the
+        whole-label head reads (the MiniLM block only with ``encoder_whole`` or minilm-only)."""
+        width = sum(len(v.vocabulary_) for v in self._vectorizers)
+        cfg = self.config
+        minilm = uses_minilm(cfg.encoder) and (
+            not whole or cfg.encoder_whole or not uses_tfidf(cfg.encoder)
+        )
+        return width + (SentenceEncoder.dim if minilm else 0)
 
     # ------------------------------------------------------------ training
 
@@ -265,7 +311,7 @@ class PartsClassifier(TextClassifier):
         targets = self._head_targets(texts, obs, labels)
         targets[WHOLE] = list(enumerate(labels))
         self._weights, self.head_classes, self._stack = {}, {}, None
-        text_width = sum(len(v.vocabulary_) for v in self._vectorizers)
+        text_width = self._text_width(whole=True)
         for head, pairs in targets.items():
             if not pairs:
                 continue
@@ -439,6 +485,7 @@ class PartsClassifier(TextClassifier):
             "selection": self.selection_,
             # each head's feature columns (weights files hold floating tensors only)
             "head_columns": {h: w[0].tolist() for h, w in self._weights.items()},
+            "encoder": encoder_meta(self.config.encoder),
         }
         (folder / PARTS).write_text(json.dumps(meta, ensure_ascii=False), encoding="utf-8")
         save_file({k: np.ascontiguousarray(v) for k, v in arrays.items()}, str(folder / WEIGHTS))
@@ -451,15 +498,17 @@ class PartsClassifier(TextClassifier):
         the shapes parts.json implies: weights.safetensors)."""
         folder = Path(folder)
         clf = cls(config_from(PartsConfig, manifest, folder))
-        params = clf.config.vectorizer_params()
+        params = clf.config.vectorizer_params() if uses_tfidf(clf.config.encoder) else []
         vocabs = read_vocabularies(folder / VOCAB, len(params))
         meta = _read_meta(folder / PARTS)
+        check_encoder_meta(meta, clf.config.encoder, folder / PARTS)
         clf.classes_ = list(manifest["classes"])
         clf.whole_classes = list(meta["whole_classes"])
         clf.head_classes = {h: list(c) for h, c in meta["head_classes"].items()}
         clf.selection_ = dict(meta.get("selection") or {})
         clf._context = ContextVocabulary(meta["context_terms"], clf.config.context_weight)
         n_features = sum(len(t) for t in vocabs) + max(len(clf._context.terms), 1)
+        n_features += SentenceEncoder.dim if uses_minilm(clf.config.encoder) else 0
         columns = {
             h: np.asarray(meta["head_columns"].get(h, []), dtype=np.int64) for h in clf.head_classes
         }
