@@ -109,8 +109,8 @@ class PartsConfig(TfidfConfig):
     # all-MiniLM-L6-v2 sentence embedding, mean-pooled and normalised) or minilm-only
     encoder: str = "tfidf"
     encoder_weight: float = 1.0  # norm of the MiniLM block (a TF-IDF block has norm 1)
-    # the whole-label head reads the MiniLM block too (with minilm; 8x its training time on the
-    # paper split for no gain, docs/grounding.md); minilm-only always gives it the block
+    # the whole-label head reads the MiniLM block too (with minilm; 4.6-8.9x its training time on
+    # the paper split for no gain, docs/grounding.md); minilm-only always gives it the block
     encoder_whole: bool = False
     # the chosen combination (set by fit on validation; a saved model keeps its own)
     whole_weight: float = 1.0
