@@ -4,18 +4,19 @@ One explicit dict, name -> class; every class has the :class:`~asktoact.policy.a
 interface (``fit(validation)``, ``decide(prediction)``, ``to_dict`` / ``from_dict``). The
 commands read their ``--policy`` choices and help from here (:func:`policy_help`).
 
-=====================  ==============================================================  ======
-name                   asks when                                                       module
-=====================  ==============================================================  ======
-``threshold``          the raw-softmax margin p1 - p2 is below tau (the paper's)        ask
-``learned``            1 - P(asking helps | margin, entropy, length) is below tau       ask
-``calibrated``         the temperature-scaled margin is below tau                       calibration
-``conformal-lac``      the LAC conformal set at alpha holds more than one outcome       set_policies
-``conformal-aps``      the APS conformal set at alpha holds more than one outcome       set_policies
-``conformal-mondrian`` the frequency-cluster (Mondrian) LAC set, kept askable, does     set_policies
-``expected-gain``      the best slot question's expected gain exceeds its threshold     gain
-``execution-priced``   the risk of a wrong physical outcome exceeds lambda (CRC)        priced
-=====================  ==============================================================  ======
+=======================  ==============================================================  ======
+name                     asks when                                                       module
+=======================  ==============================================================  ======
+``threshold``            the raw-softmax margin p1 - p2 is below tau (the paper's)        ask
+``learned``              1 - P(asking helps | margin, entropy, length) is below tau       ask
+``calibrated``           the temperature-scaled margin is below tau                       calibration
+``conformal-lac``        the LAC conformal set at alpha holds more than one outcome       set_policies
+``conformal-aps``        the APS conformal set at alpha holds more than one outcome       set_policies
+``conformal-mondrian``    the frequency-cluster (Mondrian) LAC set, kept askable, does     set_policies
+``conformal-clustered``  clustered conformal (Ding et al. 2023) LAC set, kept askable     set_policies
+``expected-gain``        the best slot question's expected gain exceeds its threshold     gain
+``execution-priced``     the risk of a wrong physical outcome exceeds lambda (CRC)        priced
+=======================  ==============================================================  ======
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from asktoact.policy.ask import AskPolicy, LearnedPolicy, ThresholdPolicy
 from asktoact.policy.calibration import CalibratedPolicy
 from asktoact.policy.gain import ExpectedGainPolicy
 from asktoact.policy.priced import ExecutionPricedPolicy
-from asktoact.policy.set_policies import APSPolicy, LACPolicy, MondrianPolicy
+from asktoact.policy.set_policies import APSPolicy, ClusteredPolicy, LACPolicy, MondrianPolicy
 
 ASK_POLICIES: dict[str, type[AskPolicy]] = {
     cls.name: cls
@@ -36,6 +37,7 @@ ASK_POLICIES: dict[str, type[AskPolicy]] = {
         LACPolicy,
         APSPolicy,
         MondrianPolicy,
+        ClusteredPolicy,
         ExpectedGainPolicy,
         ExecutionPricedPolicy,
     )

@@ -10,7 +10,13 @@ validation rows whose gold label is in the model's vocabulary (policy/conformal.
   <= medium < 100 <= frequent), so each cluster gets its own threshold. Rare labels sit in sets
   of dozens of labels at that threshold, which nobody can be asked about, so the asked set is
   kept *askable*: its ``max_set`` most probable members (default 5). The full Mondrian set's
-  coverage and size are reported beside the asked set's (:func:`coverage`).
+  coverage and size are reported beside the asked set's (:func:`coverage`);
+- ``conformal-clustered``: clustered conformal (Ding et al. 2023): the labels with enough
+  validation rows are pooled by the distribution of their LAC scores (k-means on score
+  quantiles, on one part of the validation rows) and every cluster is calibrated on the rest;
+  labels with too few rows to be clustered fall back to their frequency bucket (Ding et al.'s
+  single null cluster would give the rare labels LAC's marginal threshold, i.e. LAC's rare
+  coverage). Asked like the Mondrian policy, about its ``max_set`` most probable members.
 
 A set is merged by outcome when the simulator says where its members leave the robot
 (``Prediction.outcomes``): members that execute the same are one outcome. The policy asks when
@@ -35,6 +41,7 @@ from asktoact.policy.conformal import (
     bucket_of,
     category_thresholds,
     nonconformity,
+    set_threshold,
 )
 
 DEFAULT_ALPHA = 0.1
@@ -201,7 +208,132 @@ class MondrianPolicy(ConformalPolicy):
     binning: ClassVar[str] = "bucket"
 
 
-CONFORMAL_POLICIES = (LACPolicy, APSPolicy, MondrianPolicy)
+NEVER_SEEN = "unseen"
+"""The cluster of labels never seen in training (a composing model's universe has them): Ding et
+al.'s null cluster, calibrated on every calibration row (the marginal LAC threshold)."""
+CLUSTER_QUANTILES = (0.5, 0.6, 0.7, 0.8, 0.9)
+"""Score quantiles that embed a label for clustering (Ding et al. add 1 - alpha)."""
+
+
+@dataclass
+class ClusteredPolicy(ConformalPolicy):
+    """Clustered conformal (Ding et al. 2023, module doc); the clusters and their thresholds
+    are fitted on disjoint parts of the validation rows (file_name groups kept together)."""
+
+    max_set: int | None = ASKABLE
+    n_clusters: int = 4  # k-means clusters of the labels with enough rows
+    cluster_frac: float = 0.5  # share of validation groups used to cluster (the rest calibrate)
+    min_rows: int = 10  # clustering rows a label needs to be clustered (Ding et al.'s n_alpha)
+    seed: int = 42
+
+    name: ClassVar[str] = "conformal-clustered"
+    score: ClassVar[str] = "lac"
+    binning: ClassVar[str] = "clustered"
+
+    def __post_init__(self):
+        super().__post_init__()
+        if int(self.n_clusters) < 1 or int(self.min_rows) < 1:
+            raise ValueError("n_clusters and min_rows must be at least 1")
+        if not 0.0 < float(self.cluster_frac) < 1.0:
+            raise ValueError(f"cluster_frac must lie in (0, 1), got {self.cluster_frac}")
+
+    def fit(self, validation: Validation) -> ClusteredPolicy:
+        """Temperature on all validation rows; clusters on one part, thresholds on the rest."""
+        t = fit_temperature(validation.probs, validation.gold)
+        counts = validation.train_counts
+        if counts is None:
+            raise ValueError(f"{self.name} needs the training label counts")
+        probs = apply_temperature(validation.probs, t)
+        gold = validation.gold
+        keep = np.flatnonzero(gold >= 0)
+        scores = nonconformity(probs[keep], "lac")[np.arange(len(keep)), gold[keep]]
+        groups = np.asarray(validation.groups or [str(i) for i in range(len(gold))])[keep]
+        keys = np.unique(groups)
+        rng = np.random.default_rng(self.seed)
+        chosen = set(rng.permutation(keys)[: int(round(self.cluster_frac * len(keys)))])
+        part = np.array([g in chosen for g in groups])
+        clusters = cluster_labels(
+            scores[part],
+            gold[keep][part],
+            np.asarray(counts),
+            validation.classes,
+            self.alpha,
+            n_clusters=self.n_clusters,
+            min_rows=self.min_rows,
+            seed=self.seed,
+        )
+        cal_gold = [validation.classes[g] for g in gold[keep][~part]]
+        cal_cluster = np.array([clusters[c] for c in cal_gold])
+        thresholds = {
+            name: set_threshold(scores[~part][cal_cluster == name], self.alpha)
+            for name in sorted(set(clusters.values()) - {NEVER_SEEN})
+        }
+        # Ding et al.'s null cluster: the labels never seen in training get the marginal threshold
+        thresholds[NEVER_SEEN] = set_threshold(scores[~part], self.alpha)
+        thresholds.setdefault("all", float("inf"))
+        return replace(self, temperature=t, thresholds=thresholds, clusters=clusters)
+
+    def to_dict(self) -> dict:
+        """JSON form: the base entry and the clustering settings."""
+        out = super().to_dict()
+        out.update(
+            n_clusters=int(self.n_clusters),
+            cluster_frac=float(self.cluster_frac),
+            min_rows=int(self.min_rows),
+            seed=int(self.seed),
+        )
+        return out
+
+    @classmethod
+    def from_dict(cls, obj: dict) -> ClusteredPolicy:
+        """Read the JSON form back."""
+        base = super().from_dict(obj)
+        return replace(
+            base,
+            n_clusters=int(obj.get("n_clusters", cls.n_clusters)),
+            cluster_frac=float(obj.get("cluster_frac", cls.cluster_frac)),
+            min_rows=int(obj.get("min_rows", cls.min_rows)),
+            seed=int(obj.get("seed", cls.seed)),
+        )
+
+
+def cluster_labels(
+    scores: np.ndarray,
+    gold: np.ndarray,
+    train_counts: np.ndarray,
+    classes: Sequence[str],
+    alpha: float,
+    *,
+    n_clusters: int,
+    min_rows: int,
+    seed: int = 42,
+) -> dict[str, str]:
+    """label -> cluster name. Labels with at least ``min_rows`` rows among ``(scores, gold)``
+    are embedded by their score quantiles (:data:`CLUSTER_QUANTILES` and 1 - alpha) and
+    clustered by k-means (scikit-learn, weighted by sqrt(rows) as Ding et al.) into ``c0``...;
+    the rest get their training-frequency bucket, or :data:`NEVER_SEEN` (count 0)."""
+    from sklearn.cluster import KMeans
+
+    counts = np.asarray(train_counts)
+    out = {
+        c: (NEVER_SEEN if int(n) == 0 else bucket_of(int(n)))
+        for c, n in zip(classes, counts, strict=True)
+    }
+    rows = np.bincount(gold, minlength=len(classes))
+    big = np.flatnonzero(rows >= min_rows)
+    if len(big) == 0:
+        return out
+    levels = sorted({*CLUSTER_QUANTILES, 1.0 - alpha})
+    emb = np.array([np.quantile(scores[gold == j], levels) for j in big])
+    k = min(int(n_clusters), len(big))
+    km = KMeans(n_clusters=k, n_init=10, random_state=seed)
+    assign = km.fit_predict(emb, sample_weight=np.sqrt(rows[big]))
+    for j, a in zip(big, assign, strict=True):
+        out[classes[j]] = f"c{int(a)}"
+    return out
+
+
+CONFORMAL_POLICIES = (LACPolicy, APSPolicy, MondrianPolicy, ClusteredPolicy)
 
 
 def coverage(
@@ -222,7 +354,8 @@ def coverage(
     index = {c: i for i, c in enumerate(classes)}
     gold = np.array([index.get(g, -1) for g in golds])
     counts = dict(zip(classes, np.asarray(train_counts).tolist(), strict=True))
-    bucket = np.array([bucket_of(counts[g]) if g in counts else "unseen" for g in golds])
+    # a gold never seen in training is "unseen" even where a composing model's universe has it
+    bucket = np.array([bucket_of(counts[g]) if counts.get(g, 0) > 0 else "unseen" for g in golds])
     out = {
         "policy": policy.name,
         "alpha": policy.alpha,
