@@ -19,7 +19,7 @@ from asktoact.cli.options import add_config_options
 from asktoact.errors import AskToActError
 from asktoact.interrupts import at_exit, deferred
 
-SESSION_OPTIONS = ("policy", "tau", "world", "start", "seed", "size")
+SESSION_OPTIONS = ("policy", "policy_poses", "tau", "world", "start", "seed", "size")
 """The :class:`~asktoact.episodes.session.SessionConfig` fields that are options of ``demo`` and
 ``run`` (their help is on the fields)."""
 WEB_PORT = 9090  # the web viewer page's port on 127.0.0.1
@@ -47,7 +47,7 @@ def add_session_options(
         SessionConfig,
         SESSION_OPTIONS,
         types={"tau": unit_float, "seed": seed_int},
-        metavars={"policy": "NAME|FILE"},
+        metavars={"policy": "NAME|FILE", "policy_poses": "DIR|reenact"},
         fills={"names": policy_help()},
     )
     p.add_argument(

@@ -58,6 +58,10 @@ class DialogueConfig:
     frame_size: int = 64  # the command-time frame in the observation (px); 0 = no frame
     limit: int = 0  # play only the first N rows of the split (0 = all)
     seed: int = 42  # splits of the embedded data, the noisy oracle, re-enactment
+    # info["outcomes"]: the candidates grouped by where they leave the robot from the episode's
+    # command-time pose (the live loop's OutcomeProbe; k executions a row, cached), what the
+    # execution-priced policy prices with
+    outcomes: bool = False
 
     def __post_init__(self) -> None:
         if self.split not in ("train", "validation", "test"):
@@ -142,6 +146,7 @@ class DialogueEnv(gym.Env):
         self._parts_cache: dict[tuple, tuple[np.ndarray, object]] = {}
         self._questions: dict[tuple, object] = {}
         self._answers: dict[tuple, tuple[str | None, str]] = {}
+        self._probe = None  # OutcomeProbe, made on the first info["outcomes"]
 
     def _command_of(self, row: dict) -> str:
         if self.config.answers == "real":
@@ -207,7 +212,27 @@ class DialogueEnv(gym.Env):
             "parts": parts[1].to_dict(),
             "questions": list(self._asked),
             "action_mask": self.action_mask(),
+            **({"outcomes": self._outcomes_info()} if self.config.outcomes else {}),
         }
+
+    def _outcomes_info(self) -> dict:
+        o = self.outcomes()
+        return {"labels": list(o.labels), "group": list(o.group), "gold_group": o.gold_group}
+
+    def outcomes(self):
+        """The current candidates' :class:`~asktoact.policy.ask.Outcomes` from the episode's
+        command-time pose (equal ids: one place; ``gold_group``: the gold label's, -1 none)."""
+        from asktoact.policy.ask import Outcomes
+
+        if self._probe is None:
+            from asktoact.grounding.targets import read_label
+            from asktoact.sim.outcomes import OutcomeProbe
+
+            self._probe = OutcomeProbe(read_label)
+        pose, world = self.table.pose(self._i)
+        gold = self.table.rows[self._i]["label"]
+        ids = self._probe.groups(world, pose, [*self._cands, gold])
+        return Outcomes(tuple(self._cands), ids[:-1], ids[-1] if ids[-1] in ids[:-1] else -1)
 
     @property
     def candidates(self) -> list[str]:
@@ -324,3 +349,5 @@ class DialogueEnv(gym.Env):
     def close(self):
         """Free the simulators."""
         self.table.close()
+        if self._probe is not None:
+            self._probe.close()

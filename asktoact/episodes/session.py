@@ -32,6 +32,14 @@ class SessionConfig:
             "margin threshold"
         },
     )
+    policy_poses: str | None = field(
+        default=None,
+        metadata={
+            "help": "fitting execution-priced: the validation rows' command-time poses, a "
+            "frames folder (ask-to-act data frames) or 'reenact' (replay the data's trials); "
+            "every row's candidates are then executed (about 1 s a row); none: label-level"
+        },
+    )
     tau: float | None = field(
         default=None, metadata={"help": "ask threshold in [0, 1], overrides the policy's"}
     )
@@ -79,7 +87,10 @@ def open_session(
         if named:
             agent = replace(
                 agent,
-                policy=_tuned(fit_live_policy(cfg.policy, model, cfg.model, log=log), cfg.tau),
+                policy=_tuned(
+                    fit_live_policy(cfg.policy, model, cfg.model, log=log, poses=cfg.policy_poses),
+                    cfg.tau,
+                ),
             )
         agent = replace(agent, choices=person)  # a person is asked to choose between outcomes
         w, h = cfg.frame_size()

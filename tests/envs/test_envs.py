@@ -183,3 +183,21 @@ def test_config_validation():
         DialogueConfig(top_k=1)
     with pytest.raises(ValueError):
         DialogueConfig(poses="anywhere")
+
+
+def test_dialogue_outcomes_group_candidates_from_the_episodes_pose(model):
+    env = dialogue(model, outcomes=True, limit=25, frame_size=0)
+    merged = 0
+    for i in range(25):
+        _, info = env.reset(options={"row": i})
+        out = info["outcomes"]
+        assert out["labels"] == info["candidates"] and len(out["group"]) == len(out["labels"])
+        if info["gold_label"] in out["labels"]:  # the gold label is in its own outcome
+            assert out["gold_group"] == out["group"][out["labels"].index(info["gold_label"])]
+        merged += len(set(out["group"])) < len(out["group"])
+    assert merged > 0  # some candidates end in one place from the row's pose
+    # after an answer prunes the candidates, the outcomes are the remaining candidates'
+    env.reset(options={"row": 0})
+    _, _, _, _, info = env.step(env.unwrapped.config.top_k)
+    assert info["outcomes"]["labels"] == info["candidates"]
+    env.close()
