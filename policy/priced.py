@@ -37,6 +37,7 @@ from asktoact.policy.calibration import apply_temperature, fit_temperature
 from asktoact.policy.signals import top_k
 
 NEVER_ACT = -1.0  # the threshold when no lambda meets the level: every command asks
+ALWAYS_ACTS = NEVER_ACT  # the risk of a row decide acts on at any threshold (one outcome)
 
 
 @dataclass
@@ -80,7 +81,9 @@ class ExecutionPricedPolicy:
 
     def losses(self, validation: Validation, policy: ExecutionPricedPolicy | None = None):
         """(risk, wrong) per validation row: the risk of acting and whether the acted outcome
-        misses the gold label's."""
+        misses the gold label's. A row whose top-k are all one outcome has nothing to ask about
+        and :meth:`decide` acts on it whatever lambda is: its risk is :data:`ALWAYS_ACTS`, so
+        the loss that risk control bounds is the loss of the decisions the policy makes."""
         policy = policy or self
         if validation.outcomes is None or len(validation.outcomes) != len(validation.golds):
             raise ValueError(
@@ -91,6 +94,8 @@ class ExecutionPricedPolicy:
         for i, out in enumerate(validation.outcomes):
             pred = Prediction(validation.probs[i], validation.classes, "", out)
             risk[i], reps, _ = policy.outcome_risk(pred)
+            if len(reps) == 1:  # one outcome: decide acts at every lambda, so the loss counts it
+                risk[i] = ALWAYS_ACTS
             wrong[i] = not acted_right(validation.classes[reps[0]], validation.golds[i], out)
         return risk, wrong
 

@@ -18,7 +18,7 @@ from asktoact.policy.ask import AskPolicy, Outcomes, Prediction, Validation
 from asktoact.policy.calibration import apply_temperature as scaled
 from asktoact.policy.conformal import ConformalSets
 from asktoact.policy.oracle import oracle_answer
-from asktoact.policy.priced import ExecutionPricedPolicy, risk_control
+from asktoact.policy.priced import ExecutionPricedPolicy, acted_right, risk_control
 from asktoact.policy.registry import ASK_POLICIES, make_policy, policy_from_dict
 from asktoact.policy.set_policies import LACPolicy, MondrianPolicy, coverage
 
@@ -239,3 +239,29 @@ def test_risk_control_bounds_the_expected_loss_on_exchangeable_rows():
         losses.append(float(risk[300] <= lam and wrong[300]))
     assert np.mean(losses) <= 0.1 + 3 * np.sqrt(0.1 * 0.9 / 200)
     assert risk_control(np.array([0.5]), np.array([True]), 0.1) == -1.0  # too few rows
+
+
+def test_the_risk_controlled_loss_is_the_loss_of_the_decisions_made():
+    # a row whose top-k all execute the same is acted on at any lambda (nothing to ask about),
+    # however much mass lies outside the top-k: the fit must count its loss
+    rng = np.random.default_rng(5)
+    classes = tuple(f"move forward {i} feet" for i in range(1, 13))
+    n = 400
+    one = np.arange(n) % 10 == 0  # one outcome, flat probabilities: much mass outside the top-5
+    probs = np.array([rng.dirichlet(np.full(12, 3.0 if o else 0.3)) for o in one])
+    golds = [classes[rng.choice(12, p=p)] for p in probs]  # calibrated
+    outs = []
+    for i in range(n):
+        labels = tuple(classes[j] for j in np.argsort(-probs[i], kind="stable")[:5])
+        group = (0,) * 5 if one[i] else tuple(int(g) for g in rng.integers(0, 3, 5))
+        group = tuple(sorted(set(group)).index(g) for g in group)
+        gold = group[labels.index(golds[i])] if golds[i] in labels else -1
+        outs.append(Outcomes(labels, group, gold))
+    v = Validation(probs, classes, golds, [""] * n, np.zeros(n), np.zeros(n), outcomes=outs)
+    policy = ExecutionPricedPolicy(alpha=0.1).fit(v)
+    made = []
+    for p, g, o in zip(probs, golds, outs, strict=True):
+        d = policy.decide(Prediction(p, classes, "", o))
+        made.append(not d.ask and not acted_right(classes[d.act], g, o))
+    assert policy.fitted["loss"] == pytest.approx(np.mean(made))
+    assert n / (n + 1) * np.mean(made) + 1 / (n + 1) <= 0.1  # the CRC bound, on what it does
