@@ -40,6 +40,7 @@ from safetensors.numpy import load_file, save_file
 from sklearn.feature_extraction.text import TfidfVectorizer
 
 from asktoact.errors import ArtifactError
+from asktoact.grounding import referring
 from asktoact.grounding.frame_loader import FrameSource
 from asktoact.grounding.models.base import (
     TextClassifier,
@@ -95,6 +96,10 @@ class PartsConfig(TfidfConfig):
     head_max_iter: int = 200
     whole_context: bool = False  # the whole-label head reads the context block too (slower)
     context_triples: bool = False  # also room x heading x side word ("on your right") crosses
+    # multiply the first goto's target head with a ranker of the places reachable from the
+    # command-time pose ("the doorway on your left"; grounding/referring.py; needs context)
+    referring: bool = True
+    referring_C: float = 1.0  # inverse L2 strength of that ranker
     # the chosen combination (set by fit on validation; a saved model keeps its own)
     whole_weight: float = 1.0
     parts_weight: float = 0.5
@@ -159,6 +164,7 @@ class PartsClassifier(TextClassifier):
         self._stack: tuple | None = None  # every head's coefficients in one matrix
         self._index: UniverseIndex | None = None
         self.selection_: dict = {}
+        self._referring: referring.ReferringHook | None = None
         self.log = None
 
     @classmethod
@@ -283,6 +289,7 @@ class PartsClassifier(TextClassifier):
                 )
         self.classes_ = label_universe(labels)
         self._build_index()
+        self._referring = referring.fit_for_parts(self, train_rows, val_rows)
         if val_rows:
             self._select(val_rows)
         return self
@@ -355,6 +362,8 @@ class PartsClassifier(TextClassifier):
             width = len(self._index.values[head])
             if p.shape[1] < width:  # values only the universe has: never predicted
                 p = np.hstack([p, np.zeros((n, width - p.shape[1]))])
+            if head == referring.HEAD and self._referring is not None:  # the places reachable
+                p = self._referring.apply(self._index.values[head], p, texts, obs)
             parts[:, cand] += np.log(np.maximum(p, FLOOR))[:, self._index.col[head]]
         return whole, parts
 
@@ -442,6 +451,8 @@ class PartsClassifier(TextClassifier):
         }
         (folder / PARTS).write_text(json.dumps(meta, ensure_ascii=False), encoding="utf-8")
         save_file({k: np.ascontiguousarray(v) for k, v in arrays.items()}, str(folder / WEIGHTS))
+        if self._referring is not None:
+            self._referring.save(folder)
         return write_manifest(folder, self.kind, self.classes_, config=asdict(self.config))
 
     @classmethod
@@ -493,4 +504,8 @@ class PartsClassifier(TextClassifier):
         if WHOLE not in clf._weights or clf.classes_[: len(clf.whole_classes)] != clf.whole_classes:
             raise ArtifactError(f"{folder / PARTS}: the label heads do not match model.json")
         clf._build_index()
+        if clf.config.referring and "referring" in manifest.get("config", {}):
+            clf._referring = referring.ReferringHook.load(folder)
+        else:  # a model saved before the ranker existed
+            clf.config = dataclasses.replace(clf.config, referring=False)
         return clf
