@@ -44,6 +44,7 @@ import scipy.sparse as sp
 from scipy.optimize import minimize
 
 from asktoact.grounding.labels import normalize_text
+from asktoact.grounding.models.parts_features import heading8
 from asktoact.grounding.targets import parse_target
 from asktoact.sim.constants import SCENES_DIR
 from asktoact.sim.landmarks import current_room, lookup
@@ -65,7 +66,8 @@ SPATIAL = frozenset({
     "into", "enter", "exit", "leave", "out", "in", "door", "doorway", "doors", "entrance",
     "opening", "room", "hallway", "hall", "corridor", "alley", "object", "thing", "that", "this",
     "there", "where", "came", "start", "starting", "previous", "original", "yellow", "orange",
-    "red", "blue", "green", "black", "white", "north", "south", "east", "west", "up", "down",
+    "red", "blue", "green", "black", "white", "north", "south", "east", "west", "northeast",
+    "northwest", "southeast", "southwest", "up", "down",
 })  # fmt: skip
 """The words the ranker crosses with the geometry (words that point, not names: a name is
 read by the ``named`` feature and by the target head)."""
@@ -294,8 +296,9 @@ def place_features(index: WorldIndex, places: Sequence[Place], text: str, obs):
             group, ref = _geometry(index, p, here, hops, pose, feats)
             if ref is not None:
                 dist = math.dist((pose["x"], pose["y"]), ref)
-                sec = sector(heading_to(pose["x"], pose["y"], *ref) - pose["yaw_deg"])
-                feats.append((f"{group}|{sec}", 1.0))
+                world_yaw = heading_to(pose["x"], pose["y"], *ref)
+                sec = sector(world_yaw - pose["yaw_deg"])
+                feats += [(f"{group}|{sec}", 1.0), (f"{group}|to:{heading8(world_yaw)}", 1.0)]
                 ranked.append((group, dist, sec, c))
             if p.words:
                 share = len(p.words & said) / len(p.words)
@@ -536,30 +539,6 @@ def combine(head_probs: np.ndarray, ref_logp: np.ndarray, head_weight: float, we
     return e / e.sum(axis=1, keepdims=True)
 
 
-GRID = [(1.0, w) for w in (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0)] + [
-    (0.5, w) for w in (0.5, 1.0, 1.5)
-]
-"""(head weight, ranker weight) pairs tried on validation."""
-
-
-def choose_weights(head_probs: np.ndarray, ref_logp: np.ndarray, gold: np.ndarray):
-    """(head weight, ranker weight) with the best validation top-1 on the rows with a gold
-    target (``gold`` >= 0), then the lowest NLL; (1, 0) without such rows."""
-    rows = gold >= 0
-    if not rows.any():
-        return 1.0, 0.0, {}
-    best, table = None, {}
-    for hw, w in GRID:
-        p = combine(head_probs[rows], ref_logp[rows], hw, w)
-        acc = float((p.argmax(axis=1) == gold[rows]).mean())
-        nll = float(-np.log(np.maximum(p[np.arange(rows.sum()), gold[rows]], 1e-12)).mean())
-        table[f"{hw}x{w}"] = (round(acc, 4), round(nll, 4))
-        key = (acc, -nll)
-        if best is None or key > best[0]:
-            best = (key, hw, w)
-    return best[1], best[2], table
-
-
 # ------------------------------------------------------------------ the parts model's hook
 
 HEAD = "goto.target@0"
@@ -575,12 +554,12 @@ class ReferringHook:
     def __init__(self, ranker: ReferringRanker, head_weight: float = 1.0, weight: float = 0.0):
         self.ranker, self.head_weight, self.weight = ranker, float(head_weight), float(weight)
         self.table: dict = {}
+        self.fixed: tuple | None = None  # (texts, ranker log-probs) while weights are chosen
 
     @classmethod
-    def fit(cls, values, train_rows, val_head_probs=None, val_rows=None, *, C=1.0, threads=0):
+    def fit(cls, values, train_rows, *, C=1.0, threads=0) -> ReferringHook:
         """Fit the ranker on the training rows whose first clause is a goto (targets
-        ``values``, the head's vocabulary), then choose the product's weights on ``val_rows``
-        with the target head's probabilities there (``val_head_probs``, (N, values))."""
+        ``values``, the head's vocabulary); weight 0 until :func:`fit_for_parts` chooses it."""
         from threadpoolctl import threadpool_limits
 
         from asktoact.grounding.models.parts_universe import head_values
@@ -594,23 +573,16 @@ class ReferringHook:
                 gold.append(target)
         with threadpool_limits(threads if threads > 0 else None):
             ranker = ReferringRanker(RankerSettings(C=C)).fit(values, texts, obs, gold)
-            hook = cls(ranker)
-            if val_rows and val_head_probs is not None:
-                index = {v: i for i, v in enumerate(values)}
-                g = np.asarray([index.get(head_values(r["label"]).get(HEAD), -1) for r in val_rows])
-                ref = ranker.log_probs(
-                    values,
-                    [str(r["instruction"]) for r in val_rows],
-                    [r.get("frame") for r in val_rows],
-                )
-                hook.head_weight, hook.weight, hook.table = choose_weights(val_head_probs, ref, g)
-        return hook
+        return cls(ranker)
 
     def apply(self, values, head_probs: np.ndarray, texts, obs) -> np.ndarray:
         """The head's (N, values) probabilities times the ranker's (unchanged at weight 0)."""
         if self.weight == 0.0 and self.head_weight == 1.0:
             return head_probs
-        ref = self.ranker.log_probs(values, list(texts), list(obs))
+        if self.fixed is not None and self.fixed[0] is texts:
+            ref = self.fixed[1]
+        else:
+            ref = self.ranker.log_probs(values, list(texts), list(obs))
         return combine(head_probs, ref, self.head_weight, self.weight)
 
     def save(self, folder) -> None:
@@ -659,10 +631,16 @@ class ReferringHook:
         return hook
 
 
+LABEL_GRID = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0)
+"""Ranker weights (head weight 1) tried on the parts model's validation labels."""
+
+
 def fit_for_parts(model, train_rows, val_rows) -> ReferringHook | None:
     """The hook of a parts model whose heads and universe are fitted: the ranker over its
-    ``goto.target@0`` values, the product weights chosen on ``val_rows`` with the head's
-    probabilities there; None (and ``referring`` set False) without context or that head."""
+    ``goto.target@0`` values, its weight in the product chosen by the whole model's validation
+    top-1 (then NLL) over every validation row with the model's current combination (the
+    combination is chosen after, given the hook); None (and ``referring`` set False) without
+    context or that head."""
     import dataclasses
     import time
 
@@ -671,16 +649,26 @@ def fit_for_parts(model, train_rows, val_rows) -> ReferringHook | None:
         model.config = dataclasses.replace(cfg, referring=False)
         return None
     start, values = time.perf_counter(), model._index.values[HEAD]
+    hook = ReferringHook.fit(values, train_rows, C=cfg.referring_C, threads=cfg.threads)
     val = list(val_rows or [])
-    probs = None
     if val:
         texts, obs = [str(r["instruction"]) for r in val], [r.get("frame") for r in val]
-        probs = model._head_probs(model._features(texts, obs))[HEAD]
-        probs = np.hstack([probs, np.zeros((len(val), len(values) - probs.shape[1]))])
-    hook = ReferringHook.fit(values, train_rows, probs, val, C=cfg.referring_C, threads=cfg.threads)
+        heads = model._head_probs(model._features(texts, obs))
+        index = {c: i for i, c in enumerate(model.classes_)}
+        gold = np.asarray([index.get(r["label"], -1) for r in val])
+        hook.fixed = (texts, hook.ranker.log_probs(values, texts, obs))
+        model._referring, best = hook, None
+        for w in LABEL_GRID:
+            hook.weight = w
+            P = model._combine(*model._components_from(heads, texts, obs))
+            acc = float((P.argmax(axis=1) == gold).mean())
+            nll = float(-np.log(np.maximum(P[np.arange(len(gold)), gold], 1e-12))[gold >= 0].mean())
+            hook.table[str(w)] = (round(acc, 4), round(nll, 4))
+            if best is None or (acc, -nll) > best[0]:
+                best = ((acc, -nll), w)
+        hook.weight, hook.fixed = best[1], None
     if model.log is not None:
         model.log(f"parts: referring ranker: {len(hook.ranker.features)} features x "
-                  f"{len(hook.ranker.words)} words, product weights {hook.head_weight} x "
-                  f"{hook.weight} (validation top-1, NLL: {hook.table}), "
-                  f"{time.perf_counter() - start:.1f} s")  # fmt: skip
+                  f"{len(hook.ranker.words)} words, weight {hook.weight} (validation top-1, "
+                  f"NLL by weight: {hook.table}), {time.perf_counter() - start:.1f} s")  # fmt: skip
     return hook
