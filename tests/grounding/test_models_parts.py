@@ -175,6 +175,17 @@ def test_learns_on_embedded_data():
     assert evaluate(clf, splits["test"])["accuracy"] > 0.8
 
 
+@pytest.mark.slow
+def test_learns_on_embedded_data_with_the_referring_ranker():
+    """The default model (context and the goto-target ranker on) trains on the embedded data,
+    whose rows carry no command-time pose: the ranker then has nothing to rank and the model
+    is as good as without it."""
+    splits = load_splits("embedded")
+    clf = make_model("parts").fit(splits["train"], splits["validation"])
+    assert clf.config.referring and clf._referring is not None
+    assert evaluate(clf, splits["test"])["accuracy"] > 0.8
+
+
 def test_reads_the_pose_only_with_context():
     """A parts model with context asks the runner and offline scoring for observations (the
     command-time pose and room); without, it is a text model."""
