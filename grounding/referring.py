@@ -375,6 +375,8 @@ class ReferringRanker:
         self.features: list[str] = []
         self.W = np.zeros((0, 0))  # (features, words)
         self.bias: dict[str, float] = {}
+        self._index: tuple[dict, dict] | None = None  # word and feature columns, built once
+        self._bias_of: tuple = ((), np.zeros(0))  # (targets, their biases) of the last call
 
     # ---------------------------------------------------------- encoding
 
@@ -382,8 +384,12 @@ class ReferringRanker:
         """(word matrix (N, words) CSR, place feature index and values (N, P, K), each
         candidate's place (N, C), has-pose (N,)): features are computed once per distinct place
         of the row's world."""
-        word_index = {w: i for i, w in enumerate(self.words)}
-        feat_index = {f: i for i, f in enumerate(self.features)}
+        if grow or self._index is None or len(self._index[1]) != len(self.features):
+            self._index = (
+                {w: i for i, w in enumerate(self.words)},
+                {f: i for i, f in enumerate(self.features)},
+            )
+        word_index, feat_index = self._index
         rows, cols = [], []
         N, C = len(texts), len(targets)
         per_row, has = [], np.zeros(N, dtype=bool)
@@ -488,6 +494,7 @@ class ReferringRanker:
         )
         self.W = res.x[: G * Wn].reshape(G, Wn)
         self.bias = {t: float(v) for t, v in zip(targets, res.x[G * Wn :], strict=True) if v}
+        self._bias_of = ((), np.zeros(0))
         return self
 
     def log_probs(self, targets: Sequence[str], texts: Sequence[str], obs: Sequence) -> np.ndarray:
@@ -502,7 +509,9 @@ class ReferringRanker:
         S, gidx, gval, pmap, has = self._encode(targets, texts, obs)
         if not has.any():
             return out
-        b = np.asarray([self.bias.get(t, 0.0) for t in targets])
+        if self._bias_of[0] != tuple(targets):
+            self._bias_of = (tuple(targets), np.asarray([self.bias.get(t, 0.0) for t in targets]))
+        b = self._bias_of[1]
         ps = self._place_scores(self.W, S[has], gidx[has], gval[has])
         s = ps[np.arange(int(has.sum()))[:, None], pmap[has]] + b[None, :]
         s -= s.max(axis=1, keepdims=True)
