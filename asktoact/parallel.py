@@ -83,6 +83,9 @@ def _one_thread_each() -> None:
     from asktoact.lifetime import watch_parent
 
     watch_parent()  # a worker busy with a long task ends with the run, not minutes after it
+    from asktoact import situated
+
+    situated.install()  # a parts model loaded here ranks goto targets as in the parent
     # Ctrl-C reaches the whole terminal's process group: the run decides (it stops the workers,
     # _stop_pool), so a worker neither prints a KeyboardInterrupt traceback nor dies mid-result
     signal.signal(signal.SIGINT, signal.SIG_IGN)

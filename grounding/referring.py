@@ -3,32 +3,27 @@
 The wizard wrote the place the robot would reach from where it stood, not the commander's
 words: "go through the doorway on your left" -> ``move into office hallway``. A text classifier
 over targets cannot learn that in general; this module ranks every goto target the model knows
-against the robot's command-time pose in its world:
+against the robot's command-time pose in its world.
 
-- :func:`world_for` picks the world (``scenes/*.toml``) of an observation: its ``world`` field,
-  else the world that has a room of the observation's ``room`` name (each room name belongs to
-  one world), else none (then every candidate scores the same and nothing changes).
-- :class:`WorldIndex` reads each candidate target once per world with the grammar
-  (:func:`~asktoact.grounding.targets.parse_target`) and the world's names
-  (:func:`~asktoact.sim.landmarks.lookup`): a room, hallway, doorway, object or start with a
-  point, or a relative phrase of a form ("room on left", "front wall ahead"), or absent from
-  this world.
-- :func:`candidate_features` gives each candidate its geometry from the pose (the robot's room
-  is the observation's ``room``, else the room it stands in): for a room, how many doorways
-  away it is, on which side (ahead / left / right / behind, from the robot's heading) lies the
-  doorway it is reached through, that doorway's distance rank among the rooms as far away, and
-  its rank on its side (first doorway on the left); for a doorway, whether it is one of the
-  robot's room's, its side, rank and side rank; for an object, whether it is in the robot's
-  room, its side and ranks; and whether the command says the candidate's own name words.
+- The candidates are read once by the grammar (:func:`~asktoact.grounding.targets.parse_target`)
+  and handed, with the command's words, to the *place source* the app layer installs
+  (:func:`set_place_source`; ``asktoact.situated.install`` installs
+  :func:`asktoact.sim.referents.place_features`, so this layer imports nothing of the simulator
+  but its input types). It gives each candidate its geometry from the observation's pose and
+  room: how many doorways away a room is and on which side and compass heading lies the doorway
+  it is reached through, whether a doorway is one of the robot's room's, an object's room and
+  side, distance ranks overall and per side ("the first doorway on the right"), and the share of
+  a place's own name words the command says (see that module).
 - :class:`ReferringRanker` scores a candidate by the bilinear form ``g(c)^T W s(x) + b_c`` of
-  those features ``g(c)`` and the command's words ``s(x)`` (with a constant word, so every
-  feature also has a weight alone): a conditional logit over the candidates, fitted by L-BFGS on
-  the training rows whose first clause is a goto, which gives ``log p(target | command, pose)``.
+  those features ``g(c)`` and the command's pointing words ``s(x)`` (:data:`SPATIAL`, with a
+  constant word, so every feature also has a weight alone): a conditional logit over the
+  candidates, fitted by L-BFGS on the training rows whose first clause is a goto, which gives
+  ``log p(target | command, pose)``; uniform for a row without a pose or a known world.
 
 The parts model (``PartsConfig.referring``) multiplies its ``goto.target@0`` head with this
-distribution (the two weights chosen on validation). Live, the runner hands a ``uses_pose``
-model ``{"pose": env.pose, "room": env.room()}``, so the same resolution runs from the robot's
-current pose.
+distribution, the ranker's weight chosen by the model's validation top-1
+(:func:`fit_for_parts`). Live, the runner hands a ``uses_pose`` model ``{"pose": env.pose,
+"room": env.room()}``, so the same resolution runs from the robot's current pose.
 """
 
 from __future__ import annotations
@@ -44,21 +39,11 @@ import scipy.sparse as sp
 from scipy.optimize import minimize
 
 from asktoact.grounding.labels import normalize_text
-from asktoact.grounding.models.parts_features import heading8
 from asktoact.grounding.targets import parse_target
-from asktoact.sim.constants import SCENES_DIR
-from asktoact.sim.landmarks import current_room, lookup
-from asktoact.sim.places import PlaceGraph, build_place_graph, is_hallway
-from asktoact.sim.world_loader import load_world
-from asktoact.sim.world_spec import heading_to, yaw_wrap_deg
 
 ALWAYS = "<always>"
 """The constant word: a feature crossed with it is the feature's weight alone."""
-GENERIC = frozenset({"room", "rooms", "hallway", "hall", "door", "doorway", "the", "of", "a",
-                     "to", "with", "on", "-", "and", "in", "area"})  # fmt: skip
-"""Words of a place name that do not tell it apart from others of its kind."""
 _WORD = re.compile(r"[a-z]+")
-MAX_RANK = 2
 SPATIAL = frozenset({
     "left", "right", "ahead", "front", "straight", "forward", "behind", "back", "backwards",
     "around", "closest", "nearest", "near", "close", "first", "second", "third", "next", "other",
@@ -73,285 +58,53 @@ SPATIAL = frozenset({
 read by the ``named`` feature and by the target head)."""
 
 
-def sector(bearing_deg: float) -> str:
-    """ahead (within 45 degrees of the heading), left, right or behind."""
-    b = yaw_wrap_deg(bearing_deg)
-    if abs(b) <= 45.0:
-        return "ahead"
-    if abs(b) >= 135.0:
-        return "behind"
-    return "left" if b > 0 else "right"
-
-
 def command_words(text: str) -> list[str]:
     """The distinct words of a command (clarification answers included), sorted."""
     return sorted(set(_WORD.findall(normalize_text(str(text)))))
 
 
-# ------------------------------------------------------------------ worlds
+# ------------------------------------------------------------------ the places (app layer)
+
+_SOURCE: list = []
+"""The place source the app layer installs (:func:`set_place_source`)."""
 
 
-@lru_cache(maxsize=8)
-def world_graph(name: str) -> PlaceGraph:
-    """The place graph of ``scenes/<name>.toml`` (built once per process)."""
-    return build_place_graph(load_world(SCENES_DIR / f"{name}.toml"))
+def set_place_source(source) -> None:
+    """Install the function that gives candidates their geometry: ``source(phrases, said,
+    obs)`` -> (features of each distinct place, each candidate's place) or None
+    (``asktoact.sim.referents.place_features``; ``asktoact.situated.install`` installs it).
+    Without one the ranker sees no geometry: it learns nothing and predicts uniformly."""
+    _SOURCE[:] = [source]
 
 
-@lru_cache(maxsize=1)
-def _room_worlds() -> dict[str, str]:
-    out: dict[str, str] = {}
-    for path in sorted(SCENES_DIR.glob("*.toml")):
-        for room in load_world(path).rooms:
-            out.setdefault(room.name, path.stem)
-    return out
+def place_source():
+    """The installed place source, or None."""
+    return _SOURCE[0] if _SOURCE else None
 
 
-def world_for(obs) -> str | None:
-    """The world of an observation (``world`` field, else the one with its ``room``), or None."""
-    if not isinstance(obs, dict):
+@lru_cache(maxsize=16)
+def _phrases(targets: tuple[str, ...]) -> tuple:
+    """The candidates read by the grammar (once per candidate list)."""
+    return tuple(parse_target("to", t) for t in targets)
+
+
+def _read(targets: Sequence[str], text: str, obs):
+    source = place_source()
+    if source is None or not isinstance(obs, dict):
         return None
-    world = obs.get("world")
-    if isinstance(world, str) and (SCENES_DIR / f"{world}.toml").is_file():
-        return world
-    room = obs.get("room")
-    return _room_worlds().get(room) if isinstance(room, str) else None
-
-
-def _pose(obs) -> dict | None:
-    pose = obs.get("pose") if isinstance(obs, dict) else None
-    if not isinstance(pose, dict):
-        return None
-    try:
-        x, y, yaw = float(pose["x"]), float(pose["y"]), float(pose["yaw_deg"])
-    except (KeyError, TypeError, ValueError):
-        return None
-    if not all(math.isfinite(v) for v in (x, y, yaw)):
-        return None
-    return {"x": x, "y": y, "yaw_deg": yaw}
-
-
-@dataclass(frozen=True)
-class Place:
-    """One candidate target read in one world."""
-
-    kind: str  # room | hallway | doorway | object | start | rel | absent
-    name: str = ""  # the world's name (rel: the phrase's form)
-    point: tuple[float, float] | None = None
-    room: str = ""  # the room the point lies in (a doorway: "")
-    rooms: tuple[str, ...] = ()  # a doorway's two rooms
-    words: frozenset = frozenset()  # its distinctive name words (name and aliases)
-    sector: str = ""  # rel: the side the phrase points at
-
-
-class WorldIndex:
-    """Candidates read once in one world, and the room graph for hops and exit doorways."""
-
-    def __init__(self, name: str):
-        self.name = name
-        self.graph = world_graph(name)
-        spec = self.graph.spec
-        self.adjacent: dict[str, list] = {r.name: [] for r in spec.rooms}
-        for d in spec.doorways:
-            if self.graph.traversable(d.name):
-                a, b = d.rooms
-                self.adjacent[a].append((b, d))
-                self.adjacent[b].append((a, d))
-        self._places: dict[str, Place] = {}
-        self._hops: dict[str, dict[str, int]] = {}
-        self._distinct: dict[tuple, tuple] = {}
-
-    def place(self, target: str) -> Place:
-        """How this world reads a candidate target (cached)."""
-        hit = self._places.get(target)
-        if hit is None:
-            hit = self._places[target] = self._read(target)
-        return hit
-
-    def _read(self, target: str) -> Place:
-        g, spec = self.graph, self.graph.spec
-        phrase = parse_target("to", target)
-        found = lookup(g, phrase.spellings or (phrase.text,)) if phrase.text else None
-        if found is None:
-            if phrase.form in ("unknown-name", "empty", "object"):
-                return Place("absent")
-            return Place("rel", phrase.form, sector=phrase.sector or "")
-        kind, name = found
-        if kind == "room":
-            room = spec.room(name)
-            node = g.nodes.get(f"room:{name}")
-            point = (node.x, node.y) if node else room.center
-            words = _name_words(room.name, room.aliases)
-            return Place("hallway" if is_hallway(room) else "room", name, point, name, (), words)
-        if kind == "doorway":
-            d = next(d for d in spec.doorways if d.name == name)
-            return Place("doorway", name, d.center, "", tuple(d.rooms), _name_words(name, ()))
-        if kind == "object":
-            o = next(o for o in spec.objects if o.name == name)
-            return Place("object", name, (o.x, o.y), o.room, (), _name_words(o.name, o.aliases))
-        s = spec.start(name)
-        room = spec.room_at(s.x, s.y)
-        return Place("start", name, (s.x, s.y), room.name if room else "", (), frozenset())
-
-    def distinct(self, targets: Sequence[str]) -> tuple[list[Place], np.ndarray]:
-        """The distinct places ``targets`` read as in this world, and each target's index into
-        them (cached per target list: candidates that name one place share its features)."""
-        key = tuple(targets)
-        hit = self._distinct.get(key)
-        if hit is None:
-            places: list[Place] = []
-            where: dict[Place, int] = {}
-            which = [where.setdefault(self.place(t), len(where)) for t in targets]
-            places = list(where)
-            hit = self._distinct[key] = (places, np.asarray(which, dtype=np.int64))
-        return hit
-
-    def hops(self, here: str) -> dict[str, int]:
-        """Room -> doorways crossed from ``here`` (breadth first; unreachable rooms absent)."""
-        out = self._hops.get(here)
-        if out is None:
-            out, frontier = {here: 0}, [here]
-            while frontier:
-                nxt = []
-                for r in frontier:
-                    for other, _ in self.adjacent.get(r, ()):
-                        if other not in out:
-                            out[other] = out[r] + 1
-                            nxt.append(other)
-                frontier = nxt
-            self._hops[here] = out
-        return out
-
-    def exit_door(self, here: str, room: str, pose: dict):
-        """The doorway of ``here`` on a fewest-doorways path to ``room`` nearest the robot."""
-        hops = self.hops(here)
-        if room not in hops or hops[room] == 0:
-            return None
-        best = None
-        for other, d in self.adjacent.get(here, ()):
-            if self.hops(other).get(room, 10**6) == hops[room] - 1:
-                dist = math.dist((pose["x"], pose["y"]), d.center)
-                if best is None or dist < best[0]:
-                    best = (dist, d)
-        return best[1] if best else None
-
-
-def _name_words(name: str, aliases: Sequence[str]) -> frozenset:
-    words = {w for n in (name, *aliases) for w in _WORD.findall(n)}
-    return frozenset(w for w in words if w not in GENERIC)
-
-
-@lru_cache(maxsize=8)
-def world_index(name: str) -> WorldIndex:
-    """The (cached) :class:`WorldIndex` of a world."""
-    return WorldIndex(name)
-
-
-def robot_room(index: WorldIndex, obs, pose: dict) -> str:
-    """The observation's room when the world has it, else the room the pose stands in."""
-    room = obs.get("room") if isinstance(obs, dict) else None
-    if isinstance(room, str) and room in index.adjacent:
-        return room
-    return current_room(index.graph, pose).name
-
-
-# ------------------------------------------------------------------ features
+    return source(_phrases(tuple(targets)), frozenset(command_words(text)), obs)
 
 
 def candidate_features(
     targets: Sequence[str], text: str, obs
 ) -> list[list[tuple[str, float]]] | None:
     """Each candidate's geometric features (name, value) for one command from the pose of
-    ``obs``; None when the observation has no pose or no known world."""
-    read = _read_candidates(targets, obs)
+    ``obs``; None without a pose, a known world or an installed place source."""
+    read = _read(targets, text, obs)
     if read is None:
         return None
-    index, places, which = read
-    feats = place_features(index, places, text, obs)
+    feats, which = read
     return [feats[k] for k in which]
-
-
-def _read_candidates(targets: Sequence[str], obs):
-    """(world index, its distinct places, each candidate's place index) or None."""
-    world = world_for(obs)
-    if world is None or _pose(obs) is None:
-        return None
-    index = world_index(world)
-    return (index, *index.distinct(targets))
-
-
-def place_features(index: WorldIndex, places: Sequence[Place], text: str, obs):
-    """The features of each distinct place of one world for one command (see the module
-    docstring); ``obs`` must have a pose."""
-    pose = _pose(obs)
-    here = robot_room(index, obs, pose)
-    hops = index.hops(here)
-    said = set(command_words(text))
-    rows: list[list[tuple[str, float]]] = []
-    ranked: list[tuple[str, float, str, int]] = []  # (group, distance, sector, place)
-    for c, p in enumerate(places):
-        feats: list[tuple[str, float]] = [(p.kind, 1.0)]
-        if p.kind == "rel":
-            feats += [(f"rel:{p.name}", 1.0), (f"rel:{p.name}|{p.sector or 'none'}", 1.0)]
-        elif p.kind != "absent":
-            group, ref = _geometry(index, p, here, hops, pose, feats)
-            if ref is not None:
-                dist = math.dist((pose["x"], pose["y"]), ref)
-                world_yaw = heading_to(pose["x"], pose["y"], *ref)
-                sec = sector(world_yaw - pose["yaw_deg"])
-                feats += [(f"{group}|{sec}", 1.0), (f"{group}|to:{heading8(world_yaw)}", 1.0)]
-                ranked.append((group, dist, sec, c))
-            if p.words:
-                share = len(p.words & said) / len(p.words)
-                if share:
-                    feats += [("named", share), (f"named|{p.kind}", share)]
-        rows.append(feats)
-    _ranks(ranked, rows)
-    return rows
-
-
-def _geometry(index: WorldIndex, p: Place, here: str, hops, pose, feats):
-    """Adds the candidate's relation to the robot's room; returns (rank group, the point its
-    side and distance are read from)."""
-    if p.kind in ("room", "hallway"):
-        h = hops.get(p.name)
-        if h is None:
-            feats.append((f"{p.kind}|unreachable", 1.0))
-            return f"{p.kind}|far", p.point
-        if h == 0:
-            feats.append((f"{p.kind}|here", 1.0))
-            return f"{p.kind}|here", None
-        hop = min(h, 3)
-        feats.append((f"{p.kind}|hop{hop}", 1.0))
-        door = index.exit_door(here, p.name, pose)
-        point_side = sector(heading_to(pose["x"], pose["y"], *p.point) - pose["yaw_deg"])
-        feats.append((f"{p.kind}|hop{hop}|pt:{point_side}", 1.0))
-        return f"{p.kind}|hop{hop}", (door.center if door is not None else p.point)
-    if p.kind == "doorway":
-        mine = "mine" if here in p.rooms else "other"
-        feats.append((f"door|{mine}", 1.0))
-        if mine == "mine":
-            beyond = p.rooms[1] if p.rooms[0] == here else p.rooms[0]
-            into = "hallway" if is_hallway(index.graph.spec.room(beyond)) else "room"
-            feats.append((f"door|mine|to:{into}", 1.0))
-        return f"door|{mine}", p.point
-    where = "here" if p.room == here else "near" if hops.get(p.room) == 1 else "far"
-    feats.append((f"{p.kind}|{where}", 1.0))
-    return f"{p.kind}|{where}", p.point
-
-
-def _ranks(ranked, rows) -> None:
-    """Distance rank within each group, and within each (group, side)."""
-    groups: dict = {}
-    sides: dict = {}
-    for group, _dist, sec, c in sorted(ranked, key=lambda r: r[1]):
-        r = groups.setdefault(group, 0)
-        groups[group] = r + 1
-        s = sides.setdefault((group, sec), 0)
-        sides[(group, sec)] = s + 1
-        rows[c] += [
-            (f"{group}|rank{min(r, MAX_RANK)}", 1.0),
-            (f"{group}|{sec}|srank{min(s, 1)}", 1.0),
-        ]
 
 
 # ------------------------------------------------------------------ the ranker
@@ -399,14 +152,14 @@ class ReferringRanker:
                 if w in word_index:
                     rows.append(n)
                     cols.append(word_index[w])
-            read = _read_candidates(targets, o)
+            read = _read(targets, text, o)
             if read is None:
                 per_row.append(None)
                 continue
-            index, places, which = read
+            feats, which = read
             has[n], pmap[n] = True, which
             coded = []
-            for fl in place_features(index, places, text, o):
+            for fl in feats:
                 ids = []
                 for name, value in fl:
                     j = feat_index.get(name)
@@ -532,8 +285,9 @@ class ReferringRanker:
         if not (isinstance(words, list) and isinstance(features, list) and isinstance(bias, dict)):
             raise ValueError("the referring ranker's table needs words, features and bias")
         if W.shape != (len(features), max(len(words), 1)) and W.size:
-            raise ValueError(f"referring weights have shape {W.shape}, expected "
-                             f"({len(features)}, {len(words)})")  # fmt: skip
+            raise ValueError(
+                f"referring weights have shape {W.shape}, expected ({len(features)}, {len(words)})"
+            )
         r.words, r.features = [str(w) for w in words], [str(f) for f in features]
         r.bias = {str(k): float(v) for k, v in bias.items()}
         r.W = np.asarray(W, dtype=np.float64).reshape(len(r.features), max(len(r.words), 1))
@@ -601,8 +355,12 @@ class ReferringHook:
 
         from safetensors.numpy import save_file
 
-        meta = dict(self.ranker.to_meta(), head_weight=self.head_weight, weight=self.weight,
-                    selection=self.table)  # fmt: skip
+        meta = dict(
+            self.ranker.to_meta(),
+            head_weight=self.head_weight,
+            weight=self.weight,
+            selection=self.table,
+        )
         Path(folder, FILE).write_text(json.dumps(meta, ensure_ascii=False), encoding="utf-8")
         W = np.ascontiguousarray(self.ranker.W, dtype=np.float32)
         save_file(
@@ -677,7 +435,9 @@ def fit_for_parts(model, train_rows, val_rows) -> ReferringHook | None:
                 best = ((acc, -nll), w)
         hook.weight, hook.fixed = best[1], None
     if model.log is not None:
-        model.log(f"parts: referring ranker: {len(hook.ranker.features)} features x "
-                  f"{len(hook.ranker.words)} words, weight {hook.weight} (validation top-1, "
-                  f"NLL by weight: {hook.table}), {time.perf_counter() - start:.1f} s")  # fmt: skip
+        model.log(
+            f"parts: referring ranker: {len(hook.ranker.features)} features x "
+            f"{len(hook.ranker.words)} words, weight {hook.weight} (validation top-1, "
+            f"NLL by weight: {hook.table}), {time.perf_counter() - start:.1f} s"
+        )
     return hook

@@ -16,7 +16,7 @@ import os
 import signal
 import sys
 
-from asktoact import interrupts
+from asktoact import interrupts, situated
 from asktoact.cli.args import check_outputs_apart
 from asktoact.cli.options import CommandParser
 from asktoact.errors import AskToActError
@@ -74,6 +74,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     interrupts.install()  # SIGTERM ends a command as Ctrl-C does (asktoact/interrupts.py)
+    situated.install()  # the goto-target ranker's places (asktoact/situated.py)
     interrupts.forget()  # what is on disk is said per command
     stopped: KeyboardInterrupt | None = None
     try:

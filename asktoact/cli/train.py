@@ -30,6 +30,7 @@ TFIDF_CONFIG = "asktoact.grounding.models.tfidf:TfidfConfig"
 TRANSFORMER_CONFIG = "asktoact.grounding.models.transformer:TransformerConfig"
 TFIDF_IMAGE_CONFIG = "asktoact.grounding.models.tfidf_image:TfidfImageConfig"
 FUSION_CONFIG = "asktoact.grounding.models.fusion:FusionConfig"
+PARTS_CONFIG = "asktoact.grounding.models.parts:PartsConfig"
 # field -> (help, type): defaults are the config dataclass's, shown by --help
 TRANSFORMER_OPTIONS = {
     "text_model": ("model id or folder; none: the bundled all-MiniLM-L6-v2", str),
@@ -84,7 +85,8 @@ FUSION_FLAGS = {
 }
 # parts (issue 22): the TF-IDF flags, and where command-time poses come from
 PARTS_FLAGS = {**TFIDF_FLAGS, "frames": "frames", "context": "context",
-               "context_weight": "context_weight", "threads": "threads"}  # fmt: skip
+               "context_weight": "context_weight", "threads": "threads",
+               "referring": "referring"}  # fmt: skip
 KIND_FLAGS = {"tfidf_image": {**TFIDF_FLAGS, **IMAGE_FLAGS, "threads": "threads"},
               "fusion": FUSION_FLAGS, "parts": PARTS_FLAGS}  # fmt: skip
 
@@ -171,6 +173,17 @@ def _register_multimodal(p: argparse.ArgumentParser) -> None:
     )
     add_lazy_config_options(
         m,
+        PARTS_CONFIG,
+        {
+            "referring": (
+                "parts: multiply the first goto's target head with the ranker of the places "
+                "reachable from the command-time pose (grounding/referring.py)",
+                bool,
+            ),
+        },
+    )
+    add_lazy_config_options(
+        m,
         FUSION_CONFIG,
         {
             "freeze_text": (
@@ -193,11 +206,14 @@ def _config(args: argparse.Namespace) -> dict:
             "image_weight",
             "context_weight",
             "freeze_text",
+            "referring",
         )
         if getattr(args, d) is not None
     ]
     if multimodal:
-        raise AskToActError(f"flags for --model tfidf_image/fusion only: {', '.join(multimodal)}")
+        raise AskToActError(
+            f"flags for --model tfidf_image/fusion/parts only: {', '.join(multimodal)}"
+        )
     flags = TRANSFORMER_FLAGS if args.model == "transformer" else TFIDF_FLAGS
     config = {
         field: getattr(args, dest)
@@ -225,6 +241,7 @@ def _multimodal_config(args: argparse.Namespace) -> dict:
         **FUSION_FLAGS,
         "recipe": "recipe",
         "baseline": "baseline",
+        "referring": "referring",
     }
     ignored = [d for d in every if d not in flags and getattr(args, d) is not None]
     if ignored:

@@ -1,6 +1,7 @@
 """Referring expressions for goto targets (issue 22, item 1): candidate features from a
-hand-built pose in the real main-trial world, a ranker that learns "on your left" from them,
-and the parts model's goto.target head multiplied with it (trained, saved, loaded)."""
+hand-built pose in the real main-trial world (asktoact/sim/referents.py), a ranker that learns
+"on your left" from them (asktoact/grounding/referring.py), and the parts model's goto.target
+head multiplied with it (trained, saved, loaded)."""
 
 from __future__ import annotations
 
@@ -10,15 +11,15 @@ import random
 import numpy as np
 import pytest
 
+from asktoact import situated
 from asktoact.errors import ArtifactError
+from asktoact.grounding import referring
 from asktoact.grounding.models import load_model, make_model
-from asktoact.grounding.referring import (
-    ReferringRanker,
-    candidate_features,
-    sector,
-    world_for,
-)
+from asktoact.grounding.referring import ReferringRanker, candidate_features
 from asktoact.sim.landmarks import bearing
+from asktoact.sim.referents import sector, world_for
+
+situated.install()  # the app layer gives the ranker the simulator's places
 
 # In scenes/main.toml the shoe start room (x 0-5, y 0-6) has two doorways: one in its north
 # wall to the kitchen hallway (at x = 1.5) and one in its east wall to the tv room (at y = 3).
@@ -100,22 +101,43 @@ def test_ranker_puts_the_doorway_on_the_named_side_first(ranker):
     assert np.mean([CANDIDATES[k] == g for k, g in zip(pred, gold, strict=True)]) > 0.9
 
 
-def test_ranker_is_uniform_without_a_pose(ranker):
+def test_ranker_is_uniform_without_a_pose_or_a_place_source(ranker):
     lp = ranker.log_probs(CANDIDATES, ["go left"], [None])
     np.testing.assert_allclose(lp, math.log(1 / len(CANDIDATES)))
+    source = referring.place_source()
+    try:
+        referring._SOURCE.clear()
+        assert candidate_features(CANDIDATES, "go left", obs(NORTHEAST)) is None
+        lp = ranker.log_probs(CANDIDATES, ["go left"], [obs(NORTHEAST)])
+        np.testing.assert_allclose(lp, math.log(1 / len(CANDIDATES)))
+    finally:
+        referring.set_place_source(source)
 
 
 def parts_rows(n: int, seed: int) -> list[dict]:
     rows = []
     for i, (text, o, gold) in enumerate(side_rows(n, seed)):
-        rows.append({"id": f"s{seed}:{i}", "instruction": text, "label": f"move into {gold}",
-                     "file_name": f"s/{i}.jpg", "frame": o})  # fmt: skip
+        rows.append(
+            {
+                "id": f"s{seed}:{i}",
+                "instruction": text,
+                "label": f"move into {gold}",
+                "file_name": f"s/{i}.jpg",
+                "frame": o,
+            }
+        )
     rng = random.Random(seed)
     for i in range(n // 2):  # commands that are not gotos, with and without a pose
         k = rng.choice([1, 2, 3])
-        rows.append({"id": f"t{seed}:{i}", "instruction": f"turn left {45 * k} degrees",
-                     "label": f"turn left {45 * k} degrees", "file_name": f"t/{i}.jpg",
-                     "frame": obs(NORTHEAST) if i % 2 else None})  # fmt: skip
+        rows.append(
+            {
+                "id": f"t{seed}:{i}",
+                "instruction": f"turn left {45 * k} degrees",
+                "label": f"turn left {45 * k} degrees",
+                "file_name": f"t/{i}.jpg",
+                "frame": obs(NORTHEAST) if i % 2 else None,
+            }
+        )
     return rows
 
 
