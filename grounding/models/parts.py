@@ -22,7 +22,9 @@ distributions (:class:`~asktoact.grounding.parts.PartsPrediction`) for part ques
 
 Storage (no pickle): ``vocab.json`` (n-gram vocabularies), ``parts.json`` (context terms, head
 classes, the whole-label vocabulary and the chosen combination), ``weights.safetensors`` (idf
-vectors, each head's coefficients and intercepts) and ``model.json`` listing the universe.
+vectors, each head's coefficients and intercepts) and ``model.json`` listing the universe;
+with ``referring``, ``referring.json`` and ``referring.safetensors`` hold the goto-target ranker
+(:mod:`asktoact.grounding.referring`) that multiplies the ``goto.target@0`` head.
 """
 
 from __future__ import annotations
