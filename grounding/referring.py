@@ -398,18 +398,21 @@ class ReferringHook:
         return hook
 
 
-LABEL_GRID = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0)
-"""Ranker weights (head weight 1) tried on the parts model's validation labels."""
+LABEL_GRID = (0.0, 1.0, 2.0)
+"""Ranker weights (head weight 1) tried on the parts model's validation labels, each with its
+own best label combination (a finer grid costs a combination search per weight)."""
 
 
 def fit_for_parts(model, train_rows, val_rows) -> ReferringHook | None:
     """The hook of a parts model whose heads and universe are fitted: the ranker over its
     ``goto.target@0`` values, its weight in the product chosen by the whole model's validation
-    top-1 (then NLL) over every validation row with the model's current combination (the
-    combination is chosen after, given the hook); None (and ``referring`` set False) without
-    context or that head."""
+    top-1 (then NLL) over every validation row, each weight with its own best label combination
+    (:func:`~asktoact.grounding.models.parts_combination.choose`; the model chooses it again
+    after, given the hook); None (and ``referring`` set False) without context or that head."""
     import dataclasses
     import time
+
+    from asktoact.grounding.models.parts_combination import choose
 
     cfg = model.config
     if not (cfg.referring and cfg.context and HEAD in model.head_classes):
@@ -427,9 +430,8 @@ def fit_for_parts(model, train_rows, val_rows) -> ReferringHook | None:
         model._referring, best = hook, None
         for w in LABEL_GRID:
             hook.weight = w
-            P = model._combine(*model._components_from(heads, texts, obs))
-            acc = float((P.argmax(axis=1) == gold).mean())
-            nll = float(-np.log(np.maximum(P[np.arange(len(gold)), gold], 1e-12))[gold >= 0].mean())
+            sel = choose(*model._components_from(heads, texts, obs), gold)
+            acc, nll = float(sel["val_accuracy"]), float(sel["val_nll"])
             hook.table[str(w)] = (round(acc, 4), round(nll, 4))
             if best is None or (acc, -nll) > best[0]:
                 best = ((acc, -nll), w)
