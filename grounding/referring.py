@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 import re
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -67,6 +68,7 @@ def command_words(text: str) -> list[str]:
 
 _SOURCE: list = []
 """The place source the app layer installs (:func:`set_place_source`)."""
+_WARNED: list = []  # a missing place source is said once per process
 
 
 def set_place_source(source) -> None:
@@ -90,6 +92,14 @@ def _phrases(targets: tuple[str, ...]) -> tuple:
 
 def _read(targets: Sequence[str], text: str, obs):
     source = place_source()
+    if source is None and isinstance(obs, dict) and obs.get("pose") and not _WARNED:
+        _WARNED.append(True)
+        warnings.warn(
+            "the goto-target ranker has no place source (call asktoact.situated.install()): "
+            "it ranks every target alike",
+            RuntimeWarning,
+            stacklevel=2,
+        )
     if source is None or not isinstance(obs, dict):
         return None
     return source(_phrases(tuple(targets)), frozenset(command_words(text)), obs)

@@ -187,7 +187,12 @@ def _accuracy(clf, splits: dict) -> dict:
 
 
 def _in_fresh_process(fn, job: dict) -> dict:
-    with ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn")) as pool:
+    from asktoact import situated
+
+    # the fresh process gets the goto-target ranker's places as the command line's does
+    with ProcessPoolExecutor(
+        max_workers=1, mp_context=mp.get_context("spawn"), initializer=situated.install
+    ) as pool:
         return pool.submit(fn, job).result()
 
 

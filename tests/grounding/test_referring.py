@@ -107,7 +107,9 @@ def test_ranker_is_uniform_without_a_pose_or_a_place_source(ranker):
     source = referring.place_source()
     try:
         referring._SOURCE.clear()
-        assert candidate_features(CANDIDATES, "go left", obs(NORTHEAST)) is None
+        referring._WARNED.clear()
+        with pytest.warns(RuntimeWarning, match="no place source"):
+            assert candidate_features(CANDIDATES, "go left", obs(NORTHEAST)) is None
         lp = ranker.log_probs(CANDIDATES, ["go left"], [obs(NORTHEAST)])
         np.testing.assert_allclose(lp, math.log(1 / len(CANDIDATES)))
     finally:
