@@ -57,10 +57,18 @@ def _ray():
     return ray
 
 
+def _installed_call(fn: Callable, task):
+    """A Ray task: the goto-target ranker's places installed (as in a local worker), then ``fn``."""
+    from asktoact import situated
+
+    situated.install()
+    return fn(task)
+
+
 def _on_ray(fn: Callable, tasks: Sequence, bar, weight: Callable, on_result: Callable) -> list:
     ray = _ray()
-    remote = ray.remote(num_cpus=1, max_retries=0)(fn)
-    refs = [remote.remote(t) for t in tasks]
+    remote = ray.remote(num_cpus=1, max_retries=0)(_installed_call)
+    refs = [remote.remote(fn, t) for t in tasks]
     index = {ref: i for i, ref in enumerate(refs)}
     results: list = [None] * len(refs)
     pending = list(refs)

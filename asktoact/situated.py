@@ -3,8 +3,8 @@
 ``asktoact.grounding.referring`` ranks goto targets by their geometry from the robot's pose but
 imports nothing of the simulator (the layers import downwards only); :func:`install` hands it
 :func:`asktoact.sim.referents.place_features`. The command line installs it before every
-command, and so does each spawned worker (:mod:`asktoact.parallel`); a library caller that
-loads a parts model calls it once.
+command, and so do each spawned worker and Ray task (:mod:`asktoact.parallel`) and the
+grounding benchmark's fresh process; a library caller that loads a parts model calls it once.
 """
 
 from __future__ import annotations
