@@ -57,10 +57,18 @@ def _ray():
     return ray
 
 
+def _installed_call(fn: Callable, task):
+    """A Ray task: the goto-target ranker's places installed (as in a local worker), then ``fn``."""
+    from asktoact import situated
+
+    situated.install()
+    return fn(task)
+
+
 def _on_ray(fn: Callable, tasks: Sequence, bar, weight: Callable, on_result: Callable) -> list:
     ray = _ray()
-    remote = ray.remote(num_cpus=1, max_retries=0)(fn)
-    refs = [remote.remote(t) for t in tasks]
+    remote = ray.remote(num_cpus=1, max_retries=0)(_installed_call)
+    refs = [remote.remote(fn, t) for t in tasks]
     index = {ref: i for i, ref in enumerate(refs)}
     results: list = [None] * len(refs)
     pending = list(refs)
@@ -83,6 +91,9 @@ def _one_thread_each() -> None:
     from asktoact.lifetime import watch_parent
 
     watch_parent()  # a worker busy with a long task ends with the run, not minutes after it
+    from asktoact import situated
+
+    situated.install()  # a parts model loaded here ranks goto targets as in the parent
     # Ctrl-C reaches the whole terminal's process group: the run decides (it stops the workers,
     # _stop_pool), so a worker neither prints a KeyboardInterrupt traceback nor dies mid-result
     signal.signal(signal.SIGINT, signal.SIG_IGN)

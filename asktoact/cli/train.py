@@ -30,6 +30,7 @@ TFIDF_CONFIG = "asktoact.grounding.models.tfidf:TfidfConfig"
 TRANSFORMER_CONFIG = "asktoact.grounding.models.transformer:TransformerConfig"
 TFIDF_IMAGE_CONFIG = "asktoact.grounding.models.tfidf_image:TfidfImageConfig"
 FUSION_CONFIG = "asktoact.grounding.models.fusion:FusionConfig"
+PARTS_CONFIG = "asktoact.grounding.models.parts:PartsConfig"
 # field -> (help, type): defaults are the config dataclass's, shown by --help
 TRANSFORMER_OPTIONS = {
     "text_model": ("model id or folder; none: the bundled all-MiniLM-L6-v2", str),
@@ -85,8 +86,8 @@ FUSION_FLAGS = {
 # parts (issue 22): the TF-IDF flags, and where command-time poses come from
 PARTS_FLAGS = {**TFIDF_FLAGS, "frames": "frames", "context": "context",
                "context_weight": "context_weight", "threads": "threads",
-               "encoder": "encoder", "encoder_whole": "encoder_whole"}  # fmt: skip
-PARTS_CONFIG = "asktoact.grounding.models.parts:PartsConfig"
+               "encoder": "encoder", "encoder_whole": "encoder_whole",
+               "referring": "referring"}  # fmt: skip
 PARTS_OPTIONS = {
     "encoder": (
         "parts: text features of the heads: tfidf (n-grams), minilm (n-grams plus the frozen "
@@ -95,6 +96,11 @@ PARTS_OPTIONS = {
     ),
     "encoder_whole": (
         "parts: with --encoder minilm the whole-label head reads the MiniLM block too (slow)",
+        bool,
+    ),
+    "referring": (
+        "parts: multiply the first goto's target head with the ranker of the places "
+        "reachable from the command-time pose (grounding/referring.py)",
         bool,
     ),
 }
@@ -209,6 +215,7 @@ def _config(args: argparse.Namespace) -> dict:
             "freeze_text",
             "encoder",
             "encoder_whole",
+            "referring",
         )
         if getattr(args, d) is not None
     ]
