@@ -81,7 +81,7 @@ from asktoact.grounding.models.parts_universe import (
     label_universe,
 )
 from asktoact.grounding.models.softmax_lbfgs import fit_softmax
-from asktoact.grounding.models.tfidf import TfidfConfig
+from asktoact.grounding.models.tfidf import TfidfConfig, tfidf_transform
 from asktoact.grounding.models.weights import check_weights_file
 from asktoact.grounding.parts import PartsPrediction, parts_from_labels
 
@@ -206,7 +206,7 @@ class PartsClassifier(TextClassifier):
     # ------------------------------------------------------------ features
 
     def _features(self, texts: Sequence[str], obs: Sequence) -> sp.csr_matrix:
-        blocks = [v.transform(list(texts)) for v in self._vectorizers]
+        blocks = [tfidf_transform(v, texts) for v in self._vectorizers]
         cfg = self.config
         blocks += self._encoder_blocks(texts)
         tokens = [

@@ -99,6 +99,31 @@ def _vectorizer(params: dict, **extra) -> TfidfVectorizer:
     return TfidfVectorizer(**kwargs, **extra)
 
 
+def tfidf_transform(vectorizer: TfidfVectorizer, texts: Sequence[str]) -> sp.csr_matrix:
+    """``vectorizer.transform(texts)`` without scikit-learn's per-call input validation (about
+    1.4 ms of a one-command prediction's 2 ms on this machine; ``bench grounding``): the same
+    counts (``_count_vocab`` with the fitted vocabulary), sublinear tf, idf and l2 norm, equal
+    to ``transform`` (tests/grounding/test_models_tfidf.py checks it on every fitted kind). A
+    vectorizer this does not cover (another norm, no idf, a scikit-learn without
+    ``_count_vocab``) goes through ``transform``."""
+    count = getattr(vectorizer, "_count_vocab", None)
+    if count is None or vectorizer.norm not in ("l2", None) or not vectorizer.use_idf:
+        return vectorizer.transform(list(texts))
+    _, X = count(list(texts), fixed_vocab=True)
+    X = X.astype(vectorizer.dtype)
+    X.sort_indices()
+    if vectorizer.sublinear_tf:
+        np.log(X.data, X.data)
+        X.data += 1.0
+    X.data *= vectorizer.idf_[X.indices]
+    if vectorizer.norm == "l2" and X.nnz:
+        rows = np.repeat(np.arange(X.shape[0]), np.diff(X.indptr))
+        norms = np.sqrt(np.bincount(rows, weights=X.data**2, minlength=X.shape[0]))
+        norms[norms == 0.0] = 1.0
+        X.data /= norms[rows]
+    return X
+
+
 class TfidfClassifier(TextClassifier):
     """Word and character n-gram TF-IDF features into a multinomial logistic regression."""
 
@@ -114,7 +139,7 @@ class TfidfClassifier(TextClassifier):
         self.n_iter_ = 0  # L-BFGS iterations of the last fit
 
     def _features(self, texts: Sequence[str]):
-        return sp.hstack([v.transform(list(texts)) for v in self._vectorizers]).tocsr()
+        return sp.hstack([tfidf_transform(v, texts) for v in self._vectorizers]).tocsr()
 
     def fit(self, train_rows: Sequence[dict], val_rows: Sequence[dict] | None = None):
         """Fit vectorisers and the regression on the training rows (``val_rows`` unused)."""

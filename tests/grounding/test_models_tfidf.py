@@ -141,3 +141,22 @@ def test_cli_errors_are_messages(tmp_path, capsys):
     assert main(["predict", "--model", str(tmp_path / "none"), "hi"]) == 2
     assert "error:" in capsys.readouterr().err
     assert main(["train", "--model", "tfidf", "--data", str(tmp_path), "--out", "x"]) == 2
+
+
+@pytest.mark.parametrize("sublinear", [True, False])
+@pytest.mark.parametrize("analyzer", ["word", "char_wb"])
+def test_fast_transform_equals_scikit_learn_transform(sublinear, analyzer):
+    """tfidf_transform (the one-command fast path) gives the vectorizer's own transform."""
+    from sklearn.feature_extraction.text import TfidfVectorizer
+
+    from asktoact.grounding.models.tfidf import tfidf_transform
+
+    train = [text for text, _ in TEMPLATES] + ["turn left ninety degrees", "go go go forward"]
+    kwargs = {"ngram_range": (1, 2) if analyzer == "word" else (2, 4)}
+    vec = TfidfVectorizer(analyzer=analyzer, sublinear_tf=sublinear, **kwargs).fit(train)
+    texts = ["", "zzz unknown words", "turn left turn left turn left", "Go Forward two FEET", "x"]
+    fast, slow = tfidf_transform(vec, texts), vec.transform(texts)
+    assert fast.shape == slow.shape and fast.dtype == slow.dtype
+    assert abs(fast - slow).max() < 1e-12
+    norms = np.asarray(fast.multiply(fast).sum(axis=1)).ravel()
+    assert np.allclose(norms[np.diff(fast.indptr) > 0], 1.0) and norms[0] == 0.0
