@@ -26,7 +26,7 @@ import difflib
 import re
 from dataclasses import dataclass, field
 
-from asktoact.grounding.labels import COMPASS, normalize_text, parse_label
+from asktoact.grounding.labels import COMPASS, normalize_text, parse_label, split_clauses
 from asktoact.grounding.numbers import NUMBER_WORD_PATTERN, fix_number_typos, parse_number
 from asktoact.grounding.replies import AMOUNT, read_reply, space_units, stated_slots
 from asktoact.grounding.slot_answers import DIRECTION_WORDS, parse_answer, yes_no
@@ -308,10 +308,23 @@ def _range(t: str, slot: str) -> tuple[str, ...]:
     return tuple(dict.fromkeys(values))
 
 
+_LEAD_NO = re.compile(
+    r"^(?:no|nope|nah)\b[\s,]+(?=(?:please\s+|just\s+)?(?:turn|rotate|spin|move|go|drive|head|back|face|take|send)\b)"
+)
+_INSTEAD = re.compile(r"[\s,]+instead$")
+
+
+def _unframe(t: str) -> str:
+    """A re-command without its frame: "no, turn right instead" -> "turn right"."""
+    return _INSTEAD.sub("", _LEAD_NO.sub("", t)) or t
+
+
 def _command(t: str, question, slots: dict) -> str | None:
     """The reply's words when they are a command of their own, else None: a verb first, a
     structured action, and the asked slot not among its values (a "turn left" answered to
-    "How far should I move?"; "go two feet" to the same question is an answer)."""
+    "How far should I move?"; "go two feet" to the same question is an answer). A leading
+    "no" and a closing "instead" frame a command ("no, turn right instead"), they are not it."""
+    t = _unframe(t)
     actions = parse_label(t).actions
     structured = [a for a in actions if a.kind in ("turn", "face", "move", "goto")]
     if len(structured) >= 2 and re.search(r"\b(?:then|and)\b", t):
@@ -419,13 +432,15 @@ def read_answer(question, text: object) -> Answer:
             value,
             {**stated_slots(body), **slots},
             status=COMMAND,
-            command=body,
+            command=_unframe(body),
             problem=reply.problem,
         )
     if corrected and value is None and question.slot != "target":
         place = parse_answer("target", body)  # "sorry, I meant the kitchen": another place
         if place and not _not_a_place(place):
-            return Answer(raw, None, {**slots, "target": place}, status=COMMAND, command=body)
+            return Answer(
+                raw, None, {**slots, "target": place}, status=COMMAND, command=_unframe(body)
+            )
     if value is None and not slots and (pick := offered_by_size(t, slot, options)) is not None:
         return Answer(raw, pick, {slot: pick})  # "just a little" to "5 feet or 1 foot?"
     if value is None and not slots:
@@ -482,3 +497,55 @@ def oracle_reply(question, value: str | None) -> Answer:
     if value is None:
         return Answer(None, None, status=SILENT)
     return Answer(value, value, status=ANSWERED)
+
+
+_PLACE_LIKE = frozenset(DIRECTION_WORDS) | frozenset(COMPASS) | _RELATIVE
+
+
+def _clause_complete(action, said: dict) -> bool:
+    """Whether one action of a reply, as said, needs no question of its own: a turn with its
+    way (or "around"), a move with its way and its distance, a goto to a place that is no
+    direction word ("move left" reads as a goto to "left"), a face, a photo."""
+    if action.kind == "turn":
+        return bool(said.get("direction")) or (action.degrees or 0) >= 180
+    if action.kind == "move":
+        return bool(said.get("direction")) and bool(said.get("distance"))
+    if action.kind == "goto":
+        words = re.findall(r"[a-z']+", str(action.target or ""))
+        return bool(words) and not all(w in _PLACE_LIKE for w in words)
+    return action.kind in ("face", "photo")
+
+
+def other_part_only(question, answer: Answer) -> tuple[str, ...] | None:
+    """The values a reply gave for parts other than the one asked, when it leaves the asked part
+    unknown and is no command the robot can act on whole; None when the reply is not of that
+    kind. "two meters" to "How far should I turn?", "90 degrees" to "How far should I move
+    forward?", "move left" to "Should I go into it or up to it?", "30 degrees" to "Which way
+    should I turn?": each answers another part, so the asked one would be a guess. A reply
+    that corrects ("I meant ...") or is a whole command ("turn left", "go into the kitchen",
+    "move back 2 feet") is not of this kind: it is acted on."""
+    if question is None or answer.cancel or answer.value is not None:
+        return None
+    if question.proposed is not None or question.slot in ("label", "confirmation"):
+        return None
+    values = tuple(
+        dict.fromkeys(
+            v for s, v in answer.slots.items() if v and s in _KIND_SLOTS_ALL and v != NEITHER
+        )
+    )
+    if not values:
+        return None
+    t, corrected = after_correction(prepare(answer.text or ""))
+    if corrected:
+        return None
+    t = _unframe(answer.command or t)
+    clauses = [c for c in split_clauses(t) if c.strip()] or [t]
+    for clause in clauses:
+        acts = [a for a in parse_label(clause).actions if a.kind != "unparsed"]
+        said = stated_slots(clause)
+        if not acts or not all(_clause_complete(a, said) for a in acts):
+            return values
+    return None
+
+
+_KIND_SLOTS_ALL = frozenset().union(*_KIND_SLOTS.values())

@@ -11,7 +11,7 @@ The same composition constrains the candidates by what the command itself states
 (:func:`constrain`, with :func:`asktoact.grounding.replies.stated_slots`): "move forward 7 feet"
 ranks ``move forward 7 feet`` first even when the classifier only knows 4 and 3 feet, so the
 robot never asks for a value the command gave. The paper's ``prune`` and ``rerun`` stay as they
-are for the offline reproduction; ``fill`` is the live default and is evaluated beside them.
+are for the offline reproduction; ``fill`` was the live default before ``parts`` (policy/parts.py) and is evaluated beside them.
 """
 
 from __future__ import annotations

@@ -8,10 +8,10 @@ One registry, :data:`MECHANISMS` (name -> an object with the :class:`Mechanism` 
 - ``rerun`` (the paper's): append ``Clarification: <slot> = <value>`` to the instruction
   (:func:`asktoact.grounding.labels.append_clarification`, the same string clarification
   augmentation appends at training time) and take the classifier's new argmax;
-- ``fill`` (ours, the live default): the answer written into the action through the label
+- ``fill`` (ours, the live default before ``parts``): the answer written into the action through the label
   grammar (:mod:`asktoact.policy.fill`), and the command's own slot values written into the
   candidates before the policy decides;
-- ``parts`` (ours, issue 25): a question about the part of the command worth most, its answer
+- ``parts`` (ours, issue 25, the live default): a question about the part of the command worth most, its answer
   applied to the whole distribution (:mod:`asktoact.policy.parts`).
 
 An answer of ``None`` means "no usable answer" (a person's reply the grammar could not read):
@@ -44,7 +44,7 @@ if TYPE_CHECKING:
 
 DEFAULT_MECHANISM = "prune"
 """The mechanism of an agent, an eval and a sweep nobody configured (the paper's); the live loop
-uses ``fill`` (:data:`asktoact.episodes.session.LIVE_MECHANISM`)."""
+uses ``parts`` (:data:`asktoact.episodes.session.LIVE_MECHANISM`)."""
 
 
 @dataclass(frozen=True)

@@ -43,10 +43,22 @@ from asktoact.policy.fill import set_action_slot
 from asktoact.policy.oracle import NEITHER, NO_VALUE
 from asktoact.policy.questions import SLOT_TYPES, Question
 
-PART_COST = {"direction": 0.004, "angle": 0.006, "distance": 0.006, "traversal": 0.004,
-             "target": 0.006, "image": 0.002}  # fmt: skip
-"""What asking a part costs, in expected success (an amount is harder to answer than a choice
-between two ways); small beside J's lambda = 0.02, it only orders questions of similar value."""
+PART_COST = {"direction": 0.02, "angle": 0.03, "distance": 0.03, "traversal": 0.02,
+             "target": 0.03, "image": 0.01}  # fmt: skip
+"""What asking a part costs, in metres of expected execution error (an amount is harder to
+answer than a choice between two ways); a few centimetres, it only orders questions of similar
+value, never outweighs a part whose answer moves the robot elsewhere."""
+TURN_RADIUS_M = 1.0
+"""A heading error counts as the arc it sweeps at this distance (1 m per radian): 30 degrees the
+wrong way is 0.52 m, left instead of right for a 30-degree turn 1.05 m."""
+GOTO_MISS_M = 3.0
+"""The error of going to another place than the one meant (its position is not known offline)."""
+NEAR_PLACE_M = 1.5
+"""The error of going to a place named after the same room or thing as the one meant."""
+MODE_MISS_M = 1.0
+"""The error of another way to the right place (into it, not up to it)."""
+PHOTO_MISS_M = 0.5
+"""The error of a photo too many or too few."""
 COMPOSE_WEIGHT = 0.5
 """A label rewritten with the answered value counts at this share of its probability (its other
 parts were predicted; the value was said), below a label that had the value already."""
@@ -114,18 +126,142 @@ def part_table(p, classes, kind: str, slot: str) -> dict[str | None, tuple[float
     return {v: (t, m) for v, (t, m) in table.items()}
 
 
-def _score(table: Mapping, top: float, closed: bool) -> tuple[float, float, tuple[str, ...]]:
-    """(gain, entropy, options) of asking a part with this value table."""
+@dataclass(frozen=True)
+class Outcome:
+    """Where a label nominally leaves the robot from a pose at the origin facing north (what
+    the error of acting on one label when another was meant is measured on, with no world):
+    the end pose after its turns, faces and moves, the places it goes to (target, mode), the
+    landmarks it faces and the photos it takes."""
+
+    x: float
+    y: float
+    yaw: float  # radians
+    gotos: tuple[tuple[str, str], ...] = ()
+    faces: tuple[str, ...] = ()
+    photos: int = 0
+
+
+_MOVE_YAW = {"forward": 0.0, "back": math.pi, "left": math.pi / 2, "right": -math.pi / 2}
+
+
+@lru_cache(maxsize=65536)
+def nominal_outcome(label: str) -> Outcome:
+    """The label's :class:`Outcome` (module doc): turns and moves composed from the origin;
+    a compass heading sets the yaw; a goto or a landmark is kept by name."""
+    from asktoact.sim.commands import COMPASS_YAW_DEG
+
+    x, y, yaw = 0.0, 0.0, math.pi / 2
+    gotos, faces, photos = [], [], 0
+    for a in actions_of(label):
+        if a.kind == "turn":
+            sign = -1.0 if a.direction == "right" else 1.0
+            yaw += sign * math.radians(a.degrees if a.degrees is not None else 90.0)
+        elif a.kind == "move" and a.meters is not None:
+            heading = yaw + _MOVE_YAW.get(a.direction or "forward", 0.0)
+            x, y = x + a.meters * math.cos(heading), y + a.meters * math.sin(heading)
+        elif a.kind == "face" and a.heading in COMPASS_YAW_DEG:
+            yaw = math.radians(COMPASS_YAW_DEG[a.heading])
+        elif a.kind == "face":
+            faces.append(str(a.landmark or a.target or ""))
+        elif a.kind == "goto":
+            gotos.append((str(a.target or ""), str(a.mode or "to")))
+        elif a.kind == "photo":
+            photos += 1
+    return Outcome(x, y, yaw, tuple(gotos), tuple(faces), photos)
+
+
+def _list_miss(a: Sequence, b: Sequence, miss) -> float:
+    """The error of two lists of named steps: each position that differs, each one missing."""
+    cost = sum(miss(u, v) for u, v in zip(a, b, strict=False))
+    return cost + abs(len(a) - len(b)) * miss(None, None)
+
+
+def _goto_miss(u, v) -> float:
+    if u is None:
+        return GOTO_MISS_M
+    if u[0] != v[0]:  # places named after one room ("office", "office - hall doorway") adjoin
+        near = set(re.findall(r"[a-z]{3,}", u[0])) & set(re.findall(r"[a-z]{3,}", v[0]))
+        return NEAR_PLACE_M if near else GOTO_MISS_M
+    return 0.0 if u[1] == v[1] else MODE_MISS_M
+
+
+def _face_miss(u, v) -> float:
+    return 0.0 if u is not None and u == v else TURN_RADIUS_M * math.pi / 2
+
+
+@lru_cache(maxsize=262144)
+def execution_error(a: str, b: str) -> float:
+    """The nominal execution error (metres) of acting on label ``a`` when ``b`` was meant: the
+    distance between their end positions, the heading difference as an arc at
+    :data:`TURN_RADIUS_M`, a place, a landmark or a photo missed. Left for right is far more
+    than 30 for 45 degrees; forward for back far more than 2 for 3 feet."""
+    if a == b:
+        return 0.0
+    u, v = nominal_outcome(a), nominal_outcome(b)
+    turn = abs((u.yaw - v.yaw + math.pi) % (2 * math.pi) - math.pi)
+    return (
+        math.hypot(u.x - v.x, u.y - v.y)
+        + TURN_RADIUS_M * turn
+        + _list_miss(u.gotos, v.gotos, _goto_miss)
+        + _list_miss(u.faces, v.faces, _face_miss)
+        + PHOTO_MISS_M * abs(u.photos - v.photos)
+    )
+
+
+FACTOR_LABELS = 60
+"""The most probable labels that carry a part which its value is factored out of (the value
+model's cost stays a few milliseconds per question)."""
+
+
+def _score(q: np.ndarray, labels: Sequence[str], kind: str, slot: str, closed: bool):
+    """(gain, entropy, options) of asking a part, in metres of expected execution error.
+
+    The part's value is taken as independent of the label's other parts (a model's labels tie
+    "30 degrees" to "left" only by how often they were said together; the answer "30 degrees"
+    says nothing of the way): over the labels that carry the part, the truth is any of them
+    with any of the part's values, weighted by the part's marginal and the label's share. The
+    gain is the expected error of acting on the top-1 now, less that of acting, after each
+    answer, on the most probable label with the answered value written in. A label without
+    the part gets no value named for it (a person asked which way to turn cannot say one for
+    a move), so it adds nothing. A closed choice answers with one of its two options or
+    "neither" (the rest, one group)."""
+    table = part_table(q, labels, kind, slot)
     named = sorted((v for v in table if v is not None), key=lambda v: -table[v][0])
     options = tuple(named[:2])
-    if closed:  # a choice between two named places: the two, or the rest ("neither")
-        rest = max((table[v][1] for v in table if v not in options), default=0.0)
-        gain = sum(table[v][1] for v in options) + rest - top
-    else:
-        gain = sum(m for _, m in table.values()) - top
     total = sum(t for t, _ in table.values()) or 1.0
     entropy = -sum(t / total * math.log(t / total) for t, _ in table.values() if t > 0)
-    return max(gain, 0.0), entropy, options
+    carriers = [
+        (float(w), lab)
+        for w, lab in zip(q, labels, strict=True)
+        if part_value(lab, kind, slot) is not None
+    ][:FACTOR_LABELS]
+    share = sum(w for w, _ in carriers)
+    mass = sum(table[v][0] for v in named)
+    if not carriers or share <= 0 or mass <= 0:
+        return 0.0, entropy, options
+    groups: dict[str, list[str]] = {}
+    for v in named:
+        groups.setdefault(v if not closed or v in options else "\0rest", []).append(v)
+    truths = []
+    for values in groups.values():
+        truth: dict[str, float] = {}
+        for v in values:
+            pv = table[v][0] / mass
+            for w, lab in carriers:
+                t = compose(lab, ((kind, slot, v),)) or lab
+                truth[t] = truth.get(t, 0.0) + pv * w / share
+        truths.append(truth)
+    whole: dict[str, float] = {}
+    for truth in truths:
+        for t, w in truth.items():
+            whole[t] = whole.get(t, 0.0) + w
+    first = max(whole, key=whole.get)  # what it acts on unasked, under the same belief
+    now = sum(w * execution_error(first, t) for t, w in whole.items())
+    after = 0.0
+    for truth in truths:  # after each answer: the most probable label with its value
+        act = max(truth, key=truth.get)
+        after += sum(w * execution_error(act, t) for t, w in truth.items())
+    return max((now - after) * mass, 0.0), entropy, options
 
 
 def candidate_parts(classes_top: Sequence[str]) -> list[tuple[str, str]]:
@@ -151,15 +287,19 @@ def choose_part(
     (a wizard's question type), ``stated`` the slot values the command gave (never asked)."""
     p = np.asarray(p, dtype=np.float64).reshape(-1)
     q, labels = _head(p, classes)
-    top, best = float(q[0]), None
+    best = None
+    # asked freely, a part of the top-1's own clauses (never "which way should I move?" when
+    # it would turn); a wizard's question type may concern any leading label's clause
+    kinds = set(_parts_of(labels[0])[0]) | {"photo"} if slots is None else None
     for kind, slot in candidate_parts(labels[:20]):
+        if kinds is not None and kind not in kinds:
+            continue
         if (stated and slot in stated) or (slots is not None and slot not in slots):
             continue
         if slot == "traversal" and not _passable(part_value(labels[0], "goto", "target")):
             continue  # no "through" a couch: a mode is asked only of a room or a doorway
-        table = part_table(q, labels, kind, slot)
         closed = closed_target and slot == "target"
-        gain, entropy, options = _score(table, top, closed)
+        gain, entropy, options = _score(q, labels, kind, slot, closed)
         value = gain - PART_COST.get(slot, 0.005)
         if gain > 1e-9 and (best is None or (value, entropy) > (best.value, best.entropy)):
             best = PartQuestion(kind, slot, value, gain, entropy, options)
@@ -372,7 +512,6 @@ def part_question_for(
         kind = "photo" if slot == "image" else _carrier(slot, "", top)
         if kind is None:
             return as_question(pq, top)
-        table = part_table(q, labels, kind, slot)
-        gain, entropy, options = _score(table, float(q[0]), closed_target and slot == "target")
+        gain, entropy, options = _score(q, labels, kind, slot, closed_target and slot == "target")
         pq = PartQuestion(kind, slot, gain, gain, entropy, options)
     return as_question(pq, top, closed_target)

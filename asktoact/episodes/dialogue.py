@@ -22,7 +22,13 @@ from asktoact.grounding.labels import (
     parse_label,
 )
 from asktoact.grounding.numbers import number_problem
-from asktoact.grounding.reader import NEITHER, Answer, is_yes_no, read_answer  # noqa: F401  (re-exported)
+from asktoact.grounding.reader import (  # noqa: F401  (re-exported)
+    NEITHER,
+    Answer,
+    is_yes_no,
+    other_part_only,
+    read_answer,
+)
 
 CANCELLED = "cancelled"
 REJECTED = "rejected"
@@ -88,6 +94,15 @@ def said_without_answer(answer: Answer) -> str:
         return "I got no answer, so I won't move."
     why = f" ({answer.problem})" if answer.problem else ""
     return f"I couldn't use {voice.quote(answer.text)}{why}, so I won't move."
+
+
+def said_for_other_part(values) -> str:
+    """What the robot says when a reply answered another part than the one asked ("two
+    meters" to "How far should I turn?"): it cannot use it for that question, and it does not
+    move on a guess of the part it asked about."""
+    from asktoact.episodes import voice
+
+    return f"I can't use {voice.join([voice.quote(v) for v in values])} for that, so I won't move."
 
 
 def meaningless(instruction: str) -> bool:

@@ -39,10 +39,12 @@ from asktoact.episodes.dialogue import (
     has_answer,
     meaningless,
     named_target,
+    other_part_only,
     refuses,
     rejected_words,
     said_as_read,
     said_before_acting,
+    said_for_other_part,
     said_without_answer,
     unknown_description,
     unknown_place,
@@ -335,6 +337,9 @@ class EpisodeRunner:
             return NO_ACTION, [said_before_acting(decision.question, answer, NO_ACTION)], CANCELLED
         if decision.asked and not has_answer(answer):  # no motion on a guess it asked about
             return NO_ACTION, [said_without_answer(answer)], UNANSWERED
+        other = other_part_only(decision.question, answer) if decision.asked else None
+        if other is not None:  # it answered another part: the asked one would be a guess
+            return NO_ACTION, [said_for_other_part(other)], UNANSWERED
         resolution = self.agent.resolve(
             decision,
             answer.value,

@@ -35,7 +35,9 @@ class SessionConfig:
     tau: float | None = field(
         default=None, metadata={"help": "ask threshold in [0, 1], overrides the policy's"}
     )
-    mechanism: str | None = None  # prune | rerun | fill; None: fill for a person, else the policy's
+    mechanism: str | None = (
+        None  # prune | rerun | fill | parts; None: parts for a person, else the policy's
+    )
     world: str = field(
         default="main", metadata={"help": "registered world name or a spec .toml path"}
     )
@@ -133,9 +135,11 @@ def load_or_demo_model(model_dir: str | None, log: Callable[[str], None] = print
     return load_model(model_dir)
 
 
-LIVE_MECHANISM = "fill"
-"""The live loop writes a person's answer into the action (policy/fill.py); ``--mechanism
-prune`` or ``rerun`` runs the paper's mechanisms instead."""
+LIVE_MECHANISM = "parts"
+"""The live loop asks about the part of the command worth most and applies the answer to the
+whole label space (policy/parts.py; it beats ``fill`` on the held-out wizard exchanges, 0.4586
+against 0.4135, docs/policy.md); ``--mechanism fill`` writes the answer into the leading
+candidates instead, and ``prune`` or ``rerun`` runs the paper's mechanisms."""
 
 
 def make_agent(

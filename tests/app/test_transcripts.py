@@ -2,7 +2,7 @@
 
 ``transcripts.toml`` holds the exchanges (command, the answer a person gives, what must hold);
 each runs through :func:`asktoact.episodes.session.open_session` with ``person=True`` (the demo's
-model, the fill mechanism, the reject option) and :class:`ScriptedAnswers`, from the demo's start.
+model, the live mechanism (``parts``), the reject option) and :class:`ScriptedAnswers`, from the demo's start.
 The pass count is printed; every exchange must pass.
 """
 
