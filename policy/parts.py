@@ -287,13 +287,27 @@ def choose_part(
     (a wizard's question type), ``stated`` the slot values the command gave (never asked)."""
     p = np.asarray(p, dtype=np.float64).reshape(-1)
     q, labels = _head(p, classes)
+    # asked freely, a part of the top-1's own clauses first (never "which way should I move?"
+    # when it would turn and a part of the turn is worth asking); a part of another leading
+    # label's clause only when none of the top-1's is; a wizard's question type may concern any
+    own = set(_parts_of(labels[0])[0]) | {"photo"}
+    parts = candidate_parts(labels[:20])
     best = None
-    # asked freely, a part of the top-1's own clauses (never "which way should I move?" when
-    # it would turn); a wizard's question type may concern any leading label's clause
-    kinds = set(_parts_of(labels[0])[0]) | {"photo"} if slots is None else None
-    for kind, slot in candidate_parts(labels[:20]):
-        if kinds is not None and kind not in kinds:
-            continue
+    if slots is None:
+        best = _best_part(
+            q, labels, [c for c in parts if c[0] in own], stated, slots, closed_target
+        )
+    if best is None:
+        best = _best_part(q, labels, parts, stated, slots, closed_target)
+    if best is None:
+        return PartQuestion("", "confirmation", 0.0, 0.0, 0.0, ("yes", "no"), labels[0])
+    return replace(best, way=_agreed_way(q, labels, best, stated))
+
+
+def _best_part(q, labels, parts, stated, slots, closed_target) -> PartQuestion | None:
+    """The part of ``parts`` worth most (None when none is worth anything)."""
+    best = None
+    for kind, slot in parts:
         if (stated and slot in stated) or (slots is not None and slot not in slots):
             continue
         if slot == "traversal" and not _passable(part_value(labels[0], "goto", "target")):
@@ -303,9 +317,7 @@ def choose_part(
         value = gain - PART_COST.get(slot, 0.005)
         if gain > 1e-9 and (best is None or (value, entropy) > (best.value, best.entropy)):
             best = PartQuestion(kind, slot, value, gain, entropy, options)
-    if best is None:
-        return PartQuestion("", "confirmation", 0.0, 0.0, 0.0, ("yes", "no"), labels[0])
-    return replace(best, way=_agreed_way(q, labels, best, stated))
+    return best
 
 
 def _agreed_way(q, labels, pq: PartQuestion, stated) -> str | None:

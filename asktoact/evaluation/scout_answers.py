@@ -266,6 +266,60 @@ def run_exchange(agent: AskToAct, model, classes, ex: dict) -> dict:
     }
 
 
+EXEC_KEYS = {"always_act": "top1", "real_answers": "real_final", "oracle": "oracle_final"}
+"""The execution-equivalent exchange scores: the final label of each answer source."""
+
+
+def exchange_execution(done: list[dict], index: dict[str, dict], cache) -> int:
+    """Mark each exchange whose command-time pose the frames ``index`` has (by its first row's
+    id) with ``exec``: for each answer source, whether its final label executes like one gold
+    clause (``any``) and like the gold clauses in order (``all``) from that pose, through
+    ``cache`` (an :class:`~asktoact.evaluation.equivalence.ExecutionCache`). Returns how many
+    exchanges were scored; one whose pose the robot cannot be put at is not."""
+    from asktoact.errors import AskToActError
+    from asktoact.grounding.labels import canonicalize
+
+    scored = 0
+    for ex in done:
+        rec = next((index[i] for i in ex["ids"] if index.get(i, {}).get("pose")), None)
+        if rec is None:
+            continue
+        golds = [canonicalize(g) for g in ex["golds"]]
+        whole = canonicalize(", ".join(golds))
+        try:
+            ex["exec"] = {
+                name: {
+                    "any": any(cache.same(rec["world"], rec["pose"], ex[key], g) for g in golds),
+                    "all": cache.same(rec["world"], rec["pose"], ex[key], whole),
+                }
+                for name, key in EXEC_KEYS.items()
+            }
+        except AskToActError:
+            ex.pop("exec", None)
+            continue
+        scored += 1
+    return scored
+
+
+def summarize_exchange_execution(done: list[dict], seed: int) -> dict:
+    """Execution-equivalent exchange accuracies (the scored exchanges only), with intervals."""
+    rows = [r for r in done if "exec" in r]
+    if not rows:
+        return {"n": 0}
+    groups = [r["group"] for r in rows]
+
+    def col(name: str, how: str) -> np.ndarray:
+        return np.array([r["exec"][name][how] for r in rows], float)
+
+    out = {"n": len(rows), "groups": len(set(groups))}
+    for how, key in (("any", "any_clause"), ("all", "all_clauses")):
+        out[key] = {n: bootstrap_mean(col(n, how), groups, seed=seed).to_dict() for n in EXEC_KEYS}
+        out[key]["real_minus_oracle"] = paired_difference(
+            col("real_answers", how), col("oracle", how), groups, seed=seed
+        ).to_dict()
+    return out
+
+
 def summarize_exchanges(done: list[dict], seed: int) -> dict:
     """Exchange accuracies (a final label matching any gold clause; all of them), real replies
     and the person-like oracle on the same questions, with paired intervals; reply statuses."""
@@ -377,6 +431,17 @@ def evaluate_scout_answers(cfg, out_dir: str | Path, *, log=print) -> dict:
         run_exchange(agent, model, classes, ex)
         for ex in exchanges([r for r in rows if r["split"] != "train"])
     ]
+    from asktoact.evaluation.breakdowns import frames_index_for
+
+    index = frames_index_for(cfg.exec_frames or cfg.frames or "")
+    execution = {"n": 0, "note": "no frames index (--exec-frames or $ASKTOACT_FRAMES)"}
+    if index is not None:
+        from asktoact.evaluation.equivalence import ExecutionCache, default_cache_path
+
+        with ExecutionCache(path=default_cache_path()) as cache:
+            scored = exchange_execution(by_exchange, index, cache)
+            log(f"exchange execution: {scored} of {len(by_exchange)} exchanges have a pose")
+        execution = summarize_exchange_execution(by_exchange, cfg.seed)
     result = {
         "model": str(cfg.model),
         "model_name": info["model_name"],
@@ -389,6 +454,7 @@ def evaluate_scout_answers(cfg, out_dir: str | Path, *, log=print) -> dict:
             "held_out": summarize_rows(held, cfg.seed),
             "all": summarize_rows(done, cfg.seed),
             "held_out_exchanges": summarize_exchanges(by_exchange, cfg.seed),
+            "held_out_exchanges_execution": execution,
         },
         "failures": failure_examples(held),
     }

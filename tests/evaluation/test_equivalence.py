@@ -80,3 +80,41 @@ def test_breakdowns_by_frequency_goto_and_execution(cache):
     assert b["by_train_frequency"]["1-2"]["ask_to_act"] == 1.0
     assert b["goto"]["rows"] == 1 and b["goto"]["always_act"] == 0.0
     assert "train never" in format_breakdowns(b)
+
+
+def test_exchange_execution_scores_a_final_label_by_where_it_leaves_the_robot(cache):
+    from asktoact.evaluation.scout_answers import exchange_execution, summarize_exchange_execution
+
+    golds = ["turn left 90 degrees", "send image"]
+    base = {"golds": golds, "group": "g1", "top1": "turn right 90 degrees"}
+    done = [
+        # string-wrong, execution-right: facing north, a left quarter turn faces west
+        {**base, "ids": ["1"], "real_final": "turn to face west", "oracle_final": "send image"},
+        # the whole exchange, in order, by another wording
+        {
+            **base,
+            "ids": ["2"],
+            "group": "g2",
+            "real_final": "turn to face west, send image",
+            "oracle_final": "turn right 90 degrees",
+        },
+        {
+            **base,
+            "ids": ["3"],
+            "real_final": "turn left 90 degrees",
+            "oracle_final": "x",
+        },  # no pose
+    ]
+    index = {i: {"world": "train", "pose": NORTH} for i in ("1", "2")}
+    assert exchange_execution(done, index, cache) == 2
+    assert "exec" not in done[2]
+    one, two = done[0]["exec"], done[1]["exec"]
+    assert one["real_answers"] == {"any": True, "all": False}
+    assert one["oracle"] == {"any": True, "all": False} and one["always_act"]["any"] is False
+    assert two["real_answers"] == {"any": False, "all": True}
+    assert two["oracle"] == {"any": False, "all": False}
+    s = summarize_exchange_execution(done, seed=0)
+    assert s["n"] == 2 and s["any_clause"]["real_answers"]["estimate"] == 0.5
+    assert s["all_clauses"]["real_answers"]["estimate"] == 0.5
+    assert s["any_clause"]["always_act"]["estimate"] == 0.0
+    assert summarize_exchange_execution([], seed=0) == {"n": 0}

@@ -259,3 +259,41 @@ def test_a_reply_picks_an_offered_amount_by_its_size(question, text, value):
 @pytest.mark.parametrize("text", ["a little more", "more or less", "three feet or a bit more"])
 def test_a_reply_that_says_both_sizes_or_a_number_is_not_picked_by_size(text):
     assert read_answer(MOVE_PAIR, text).value in (None, "3 feet")
+
+
+TURN_ANGLE = Question("angle", "angle", "How far should I turn, 45 degrees or 30 degrees?",
+                      ("45 degrees", "30 degrees"), kind="turn")  # fmt: skip
+MODE = Question("traversal", "traversal", "Should I go into it or up to it?", ("into", "to"),
+                kind="goto")  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("question", "text", "values"),
+    [
+        (TURN_ANGLE, "two meters", ("2 meters",)),
+        (DISTANCE, "90 degrees", ("90 degrees",)),
+        (MODE, "move left", ("left",)),
+        (DISTANCE, "to the left", ("left",)),
+    ],
+)
+def test_a_reply_about_another_part_is_no_answer(question, text, values):
+    from asktoact.grounding.reader import other_part_only
+
+    assert other_part_only(question, read_answer(question, text)) == values
+
+
+@pytest.mark.parametrize(
+    ("question", "text"),
+    [
+        (DISTANCE, "turn left"),
+        (DISTANCE, "no, turn right instead"),
+        (MODE, "go into the kitchen"),
+        (DISTANCE, "two feet"),
+        (MODE, "sorry, I meant the kitchen"),
+        (TURN_ANGLE, "never mind"),
+    ],
+)
+def test_a_whole_command_a_correction_or_an_answer_is_not_refused(question, text):
+    from asktoact.grounding.reader import other_part_only
+
+    assert other_part_only(question, read_answer(question, text)) is None

@@ -89,3 +89,38 @@ def test_the_agent_runs_the_parts_mechanism():
         d, None, rerun=lambda text: _p(turn_left_90_degrees=0.9), command="turn left"
     )
     assert again.final == "turn left 90 degrees" and again.clarified_instruction
+
+
+TURNS = ["turn right 45 degrees", "turn left 30 degrees", "turn left 45 degrees",
+         "turn right 30 degrees", "turn left 20 degrees", "turn right 20 degrees",
+         "move forward 3 feet", "move back 3 feet", "move forward 5 feet"]  # fmt: skip
+
+
+def test_the_way_is_asked_before_the_amount_when_both_are_unknown():
+    # the accuracy of either answer is alike, but left for right is a far larger error than
+    # 30 for 45 degrees: the execution-error value asks the way
+    from asktoact.policy.parts import execution_error
+
+    p = np.array([0.27, 0.14, 0.13, 0.07, 0.12, 0.05, 0.1, 0.07, 0.05])
+    pq = choose_part(p, TURNS)
+    assert (pq.kind, pq.slot) == ("turn", "direction"), pq
+    assert execution_error("turn left 30 degrees", "turn right 30 degrees") > 3 * execution_error(
+        "turn left 30 degrees", "turn left 45 degrees"
+    )
+    # the way stated, the amount is what is left to ask
+    assert choose_part(p, TURNS, stated={"direction": "right"}).slot == "angle"
+
+
+def test_a_move_of_unknown_way_asks_the_way_and_a_known_way_asks_how_far():
+    moves = ["move forward 5 feet", "move back 3 feet", "move forward 1 foot", "move back 6 feet"]
+    p = np.array([0.35, 0.25, 0.25, 0.15])
+    assert choose_part(p, moves).slot == "direction"
+    fwd = ["move forward 5 feet", "move forward 1 foot", "move forward 2 meters"]
+    assert choose_part(np.array([0.4, 0.35, 0.25]), fwd).slot == "distance"
+
+
+def test_a_part_of_another_kind_than_the_top_1_is_not_asked_freely():
+    # the moves' way splits them, but the robot would turn: it asks about the turn
+    p = np.array([0.3, 0.0, 0.0, 0.0, 0.0, 0.3, 0.2, 0.2, 0.0]) + 1e-4
+    pq = choose_part(p / p.sum(), TURNS)
+    assert pq.kind == "turn"
