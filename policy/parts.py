@@ -208,9 +208,13 @@ def execution_error(a: str, b: str) -> float:
     )
 
 
-FACTOR_LABELS = 60
+FACTOR_LABELS = 30
 """The most probable labels that carry a part which its value is factored out of (the value
 model's cost stays a few milliseconds per question)."""
+FACTOR_VALUES = 8
+"""The most probable values of a part weighed (their mass scales the gain; a place has many).
+With FACTOR_LABELS these keep one question to about 0.1-0.4 s on the 3,232-label TF-IDF model
+(the wizard exchanges: 61 s for the whole eval, the numbers as with 60 labels and all values)."""
 
 
 def _score(q: np.ndarray, labels: Sequence[str], kind: str, slot: str, closed: bool):
@@ -236,6 +240,7 @@ def _score(q: np.ndarray, labels: Sequence[str], kind: str, slot: str, closed: b
         if part_value(lab, kind, slot) is not None
     ][:FACTOR_LABELS]
     share = sum(w for w, _ in carriers)
+    named = named[:FACTOR_VALUES]
     mass = sum(table[v][0] for v in named)
     if not carriers or share <= 0 or mass <= 0:
         return 0.0, entropy, options
