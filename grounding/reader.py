@@ -521,13 +521,19 @@ def other_part_only(question, answer: Answer) -> tuple[str, ...] | None:
     unknown and is no command the robot can act on whole; None when the reply is not of that
     kind. "two meters" to "How far should I turn?", "90 degrees" to "How far should I move
     forward?", "move left" to "Should I go into it or up to it?", "30 degrees" to "Which way
-    should I turn?": each answers another part, so the asked one would be a guess. A reply
+    should I turn?", "forward" to "Which way should I turn?": each answers another part, so
+    the asked one would be a guess. A reply
     that corrects ("I meant ...") or is a whole command ("turn left", "go into the kitchen",
     "move back 2 feet") is not of this kind: it is acted on."""
-    if question is None or answer.cancel or answer.value is not None:
+    if question is None or answer.cancel or question.proposed is not None:
         return None
-    if question.proposed is not None or question.slot in ("label", "confirmation"):
+    if question.slot in ("label", "confirmation"):
         return None
+    if answer.value is not None:  # an answer, unless the asked clause cannot take it
+        ways = _WAYS.get(question.kind or "") if question.slot == "direction" else None
+        if ways is None or answer.value in ways or answer.value in COMPASS.values():
+            return None
+        return (answer.value,)
     values = tuple(
         dict.fromkeys(
             v for s, v in answer.slots.items() if v and s in _KIND_SLOTS_ALL and v != NEITHER
@@ -549,3 +555,8 @@ def other_part_only(question, answer: Answer) -> tuple[str, ...] | None:
 
 
 _KIND_SLOTS_ALL = frozenset().union(*_KIND_SLOTS.values())
+_WAYS = {
+    "turn": frozenset({"left", "right"}),
+    "move": frozenset({"forward", "back", "left", "right"}),
+}
+"""The ways a clause of each kind can go ("forward" is no way to turn)."""

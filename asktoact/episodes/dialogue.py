@@ -127,7 +127,10 @@ def refuses(reject, probs, instruction: str) -> bool:
 
 _NOT_PLACES = {"bit", "little", "more", "while", "way", "around", "further", "farther", "there",
                "here", "it", "that", "this", "up", "down", "over", "again", "on", "ahead", "some",
-               "few", "next", "other", "behind", "front", "wall", "end"}  # fmt: skip
+               "few", "next", "other", "behind", "front", "wall", "end",
+               # a small amount said as a goto's object ("move slightly", "go back a tad")
+               "slightly", "tad", "touch", "smidge", "smidgen", "tiny", "wee", "teeny", "bitty",
+               "hair", "notch", "skosh", "nudge", "fraction", "lot"}  # fmt: skip
 
 
 _LEAD = re.compile(

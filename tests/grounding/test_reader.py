@@ -263,6 +263,8 @@ def test_a_reply_that_says_both_sizes_or_a_number_is_not_picked_by_size(text):
 
 TURN_ANGLE = Question("angle", "angle", "How far should I turn, 45 degrees or 30 degrees?",
                       ("45 degrees", "30 degrees"), kind="turn")  # fmt: skip
+TURN_WAY = Question("direction", "direction", "Which way should I turn, left or right?",
+                    ("left", "right"), kind="turn")  # fmt: skip
 MODE = Question("traversal", "traversal", "Should I go into it or up to it?", ("into", "to"),
                 kind="goto")  # fmt: skip
 
@@ -274,6 +276,7 @@ MODE = Question("traversal", "traversal", "Should I go into it or up to it?", ("
         (DISTANCE, "90 degrees", ("90 degrees",)),
         (MODE, "move left", ("left",)),
         (DISTANCE, "to the left", ("left",)),
+        (TURN_WAY, "forward", ("forward",)),
     ],
 )
 def test_a_reply_about_another_part_is_no_answer(question, text, values):
@@ -291,6 +294,8 @@ def test_a_reply_about_another_part_is_no_answer(question, text, values):
         (DISTANCE, "two feet"),
         (MODE, "sorry, I meant the kitchen"),
         (TURN_ANGLE, "never mind"),
+        (TURN_WAY, "left"),
+        (TURN_WAY, "north"),
     ],
 )
 def test_a_whole_command_a_correction_or_an_answer_is_not_refused(question, text):
