@@ -28,7 +28,13 @@ from dataclasses import dataclass, field
 
 from asktoact.grounding.labels import COMPASS, normalize_text, parse_label, split_clauses
 from asktoact.grounding.numbers import NUMBER_WORD_PATTERN, fix_number_typos, parse_number
-from asktoact.grounding.replies import AMOUNT, read_reply, space_units, stated_slots
+from asktoact.grounding.replies import (
+    AMOUNT,
+    _only_slot_words,
+    read_reply,
+    space_units,
+    stated_slots,
+)
 from asktoact.grounding.slot_answers import DIRECTION_WORDS, parse_answer, yes_no
 
 ANSWERED, COMMAND, CANCELLED = "answer", "command", "cancel"
@@ -349,6 +355,8 @@ def _not_a_place(target: str) -> bool:
     words = re.findall(r"[a-z']+", target)
     if set(words) & _CLAUSE_WORDS:  # "then go to the right": a command, not a place's name
         return True
+    if _only_slot_words(target):  # "forward a bit": which way and how far, not where
+        return True
     return all(
         w in _RELATIVE or w in DIRECTION_WORDS or w in COMPASS or w in _ASSENT for w in words
     )
@@ -512,7 +520,11 @@ def _clause_complete(action, said: dict) -> bool:
         return bool(said.get("direction")) and bool(said.get("distance"))
     if action.kind == "goto":
         words = re.findall(r"[a-z']+", str(action.target or ""))
-        return bool(words) and not all(w in _PLACE_LIKE for w in words)
+        return (
+            bool(words)
+            and not all(w in _PLACE_LIKE for w in words)
+            and not _not_a_place(str(action.target))
+        )
     return action.kind in ("face", "photo")
 
 

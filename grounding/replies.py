@@ -76,6 +76,8 @@ _SLOT_WORDS = {
     "it",
     "more",
     "bit",
+    # a small amount, not a place ("go back some", "go forward a little bit")
+    *"some little tad touch slightly smidge smidgen tiny wee teeny bitty notch".split(),
 }
 _STRICT_TRAVERSAL = re.compile(r"\b(?:into|inside|through|thru|in to)\b")
 

@@ -277,6 +277,7 @@ MODE = Question("traversal", "traversal", "Should I go into it or up to it?", ("
         (MODE, "move left", ("left",)),
         (DISTANCE, "to the left", ("left",)),
         (TURN_WAY, "forward", ("forward",)),
+        (PLACES, "drive forward a bit", ("forward",)),  # a way and an amount are no place
     ],
 )
 def test_a_reply_about_another_part_is_no_answer(question, text, values):
@@ -302,3 +303,10 @@ def test_a_whole_command_a_correction_or_an_answer_is_not_refused(question, text
     from asktoact.grounding.reader import other_part_only
 
     assert other_part_only(question, read_answer(question, text)) is None
+
+
+def test_a_small_amount_is_no_place_a_command_goes_to():
+    from asktoact.grounding.replies import stated_slots
+
+    assert stated_slots("go back some") == {"direction": "back"}
+    assert stated_slots("go forward a little bit") == {"direction": "forward"}
