@@ -528,7 +528,7 @@ def _clause_complete(action, said: dict) -> bool:
     return action.kind in ("face", "photo")
 
 
-def other_part_only(question, answer: Answer) -> tuple[str, ...] | None:
+def other_part_only(question, answer: Answer, stated: dict | None = None) -> tuple[str, ...] | None:
     """The values a reply gave for parts other than the one asked, when it leaves the asked part
     unknown and is no command the robot can act on whole; None when the reply is not of that
     kind. "two meters" to "How far should I turn?", "90 degrees" to "How far should I move
@@ -536,7 +536,8 @@ def other_part_only(question, answer: Answer) -> tuple[str, ...] | None:
     should I turn?", "forward" to "Which way should I turn?": each answers another part, so
     the asked one would be a guess. A reply
     that corrects ("I meant ...") or is a whole command ("turn left", "go into the kitchen",
-    "move back 2 feet") is not of this kind: it is acted on."""
+    "move back 2 feet") is not of this kind: it is acted on; nor is a reply that repeats what
+    the command stated (``stated``: "two feet" after "go forward two feet")."""
     if question is None or answer.cancel or question.proposed is not None:
         return None
     if question.slot in ("label", "confirmation"):
@@ -545,13 +546,13 @@ def other_part_only(question, answer: Answer) -> tuple[str, ...] | None:
         ways = _WAYS.get(question.kind or "") if question.slot == "direction" else None
         if ways is None or answer.value in ways or answer.value in COMPASS.values():
             return None
-        return (answer.value,)
+        return None if stated and answer.value in stated.values() else (answer.value,)
     values = tuple(
         dict.fromkeys(
             v for s, v in answer.slots.items() if v and s in _KIND_SLOTS_ALL and v != NEITHER
         )
     )
-    if not values:
+    if not values or (stated and set(values) <= set(stated.values())):
         return None
     t, corrected = after_correction(prepare(answer.text or ""))
     if corrected:

@@ -337,7 +337,8 @@ class EpisodeRunner:
             return NO_ACTION, [said_before_acting(decision.question, answer, NO_ACTION)], CANCELLED
         if decision.asked and not has_answer(answer):  # no motion on a guess it asked about
             return NO_ACTION, [said_without_answer(answer)], UNANSWERED
-        other = other_part_only(decision.question, answer) if decision.asked else None
+        said_slots = stated_slots(text)
+        other = other_part_only(decision.question, answer, said_slots) if decision.asked else None
         if other is not None:  # it answered another part: the asked one would be a guess
             return NO_ACTION, [said_for_other_part(other)], UNANSWERED
         resolution = self.agent.resolve(

@@ -310,3 +310,11 @@ def test_a_small_amount_is_no_place_a_command_goes_to():
 
     assert stated_slots("go back some") == {"direction": "back"}
     assert stated_slots("go forward a little bit") == {"direction": "forward"}
+
+
+def test_a_reply_that_repeats_the_command_is_not_refused():
+    from asktoact.grounding.reader import other_part_only
+
+    a = read_answer(TURN_ANGLE, "two feet")  # "go forward two feet", asked about a turn
+    assert other_part_only(TURN_ANGLE, a) == ("2 feet",)
+    assert other_part_only(TURN_ANGLE, a, {"direction": "forward", "distance": "2 feet"}) is None
