@@ -261,12 +261,23 @@ def test_a_reply_that_says_both_sizes_or_a_number_is_not_picked_by_size(text):
     assert read_answer(MOVE_PAIR, text).value in (None, "3 feet")
 
 
-TURN_ANGLE = Question("angle", "angle", "How far should I turn, 45 degrees or 30 degrees?",
-                      ("45 degrees", "30 degrees"), kind="turn")  # fmt: skip
-TURN_WAY = Question("direction", "direction", "Which way should I turn, left or right?",
-                    ("left", "right"), kind="turn")  # fmt: skip
-MODE = Question("traversal", "traversal", "Should I go into it or up to it?", ("into", "to"),
-                kind="goto")  # fmt: skip
+TURN_ANGLE = Question(
+    "angle",
+    "angle",
+    "How far should I turn, 45 degrees or 30 degrees?",
+    ("45 degrees", "30 degrees"),
+    kind="turn",
+)
+TURN_WAY = Question(
+    "direction",
+    "direction",
+    "Which way should I turn, left or right?",
+    ("left", "right"),
+    kind="turn",
+)
+MODE = Question(
+    "traversal", "traversal", "Should I go into it or up to it?", ("into", "to"), kind="goto"
+)
 
 
 @pytest.mark.parametrize(
