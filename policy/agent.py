@@ -119,6 +119,13 @@ class AskToAct:
     # 90 degrees, or move forward 2 feet?") when there are 2 or 3 (the live loop's); else the
     # question that splits them best.
     choices: bool = field(default=False, compare=False)
+    # Who answers: True when the answers come from the exact (or noisy) oracle, which says
+    # "that part does not apply" (NO_VALUE) of a part the meant action lacks, so a question's
+    # value may count that answer (the parts mechanism, policy/parts.py choose_part). False
+    # (the default, and what load_agent rebuilds: never stored in policy.json) for a person:
+    # the live loop, the SCOUT replies and the person-like oracle, who cannot say it. The
+    # offline evaluation sets it from its answer source (asktoact/evaluation/evaluate.py).
+    no_value_answers: bool = field(default=False, compare=False)
 
     def __post_init__(self):
         if self.policy is None:
@@ -162,7 +169,9 @@ class AskToAct:
         if asked and d.own_question and (d.members is None or len(d.members) > 1):
             question, slot_q, pool = self._own_question(p, classes, d, top_labels[0])
         if asked and question is None:
-            question = mech.question(self.typer, p, classes, top_labels, stated)
+            question = mech.question(
+                self.typer, p, classes, top_labels, stated, no_value=self.no_value_answers
+            )
         act = classes[d.act] if d.act is not None and not asked else None
         return Decision(
             instruction=instruction,

@@ -83,9 +83,12 @@ class Mechanism(Protocol):
         classes: Sequence[str],
         top_labels: Sequence[str],
         stated: Mapping[str, str],
+        *,
+        no_value: bool = False,
     ) -> Question:
         """The one question to ask when the policy asks (the typer's for the leading pair, unless
-        the mechanism asks its own)."""
+        the mechanism asks its own); ``no_value``: the answerer says "that part does not apply"
+        (the exact oracle; :attr:`AskToAct.no_value_answers`), for mechanisms that price it."""
         ...
 
     def resolve(
@@ -125,8 +128,8 @@ def clarified_text(decision: Decision, answer: str | None) -> str | None:
 class _TypedQuestion:
     """Mechanisms that ask the question typer's question about the leading pair."""
 
-    def question(self, typer, probs, classes, top_labels, stated):
-        """The typer's question, or the next slot the command does not state."""
+    def question(self, typer, probs, classes, top_labels, stated, *, no_value=False):
+        """The typer's question, or the next slot the command does not state (whoever answers)."""
         return question_avoiding(typer, top_labels, stated)
 
 
@@ -198,13 +201,14 @@ class PartsMechanism(FillMechanism):
     name = "parts"
     reruns = False  # the model reads a reply again only when it is a command of its own
 
-    def question(self, typer, probs, classes, top_labels, stated):
-        """The part question worth most (a place as a closed choice under the paper protocol)."""
+    def question(self, typer, probs, classes, top_labels, stated, *, no_value=False):
+        """The part question worth most (a place as a closed choice under the paper protocol);
+        ``no_value``: its value counts "that part does not apply" as an answer (choose_part)."""
         from asktoact.policy.parts import as_question, choose_part
         from asktoact.policy.questions import PAPER
 
         closed = typer.protocol == PAPER
-        part = choose_part(probs, classes, stated=stated, closed_target=closed)
+        part = choose_part(probs, classes, stated=stated, closed_target=closed, no_value=no_value)
         return as_question(part, top_labels[0], closed)
 
     def resolve(self, decision, answer, *, slots=None, rerun=None, k, command=None):

@@ -217,7 +217,14 @@ With FACTOR_LABELS these keep one question to about 0.1-0.4 s on the 3,232-label
 (the wizard exchanges: 61 s for the whole eval, the numbers as with 60 labels and all values)."""
 
 
-def _score(q: np.ndarray, labels: Sequence[str], kind: str, slot: str, closed: bool):
+def _score(
+    q: np.ndarray,
+    labels: Sequence[str],
+    kind: str,
+    slot: str,
+    closed: bool,
+    no_value: bool = False,
+):
     """(gain, entropy, options) of asking a part, in metres of expected execution error.
 
     The part's value is taken as independent of the label's other parts (a model's labels tie
@@ -227,8 +234,11 @@ def _score(q: np.ndarray, labels: Sequence[str], kind: str, slot: str, closed: b
     gain is the expected error of acting on the top-1 now, less that of acting, after each
     answer, on the most probable label with the answered value written in. A label without
     the part gets no value named for it (a person asked which way to turn cannot say one for
-    a move), so it adds nothing. A closed choice answers with one of its two options or
-    "neither" (the rest, one group)."""
+    a move), so it adds nothing; with ``no_value`` (an answerer that says "that part does not
+    apply", the exact oracle's :data:`~asktoact.policy.oracle.NO_VALUE`) the labels without
+    the part are one more answer, after which the robot acts on the most probable of them. A
+    closed choice answers with one of its two options or "neither" (the rest, one group; with
+    ``no_value`` the labels without the part join that group, as the oracle answers them)."""
     table = part_table(q, labels, kind, slot)
     named = sorted((v for v in table if v is not None), key=lambda v: -table[v][0])
     options = tuple(named[:2])
@@ -244,6 +254,12 @@ def _score(q: np.ndarray, labels: Sequence[str], kind: str, slot: str, closed: b
     mass = sum(table[v][0] for v in named)
     if not carriers or share <= 0 or mass <= 0:
         return 0.0, entropy, options
+    absent: dict[str, float] = {}  # no_value: the labels without the part, one answer
+    if no_value:
+        for w, lab in zip(q, labels, strict=True):
+            if w > 0 and part_value(lab, kind, slot) is None and len(absent) < FACTOR_LABELS:
+                absent[lab] = absent.get(lab, 0.0) + float(w)
+    outside = table.get(None, (0.0, 0.0))[0] if absent else 0.0  # all of their mass
     groups: dict[str, list[str]] = {}
     for v in named:
         groups.setdefault(v if not closed or v in options else "\0rest", []).append(v)
@@ -256,6 +272,18 @@ def _score(q: np.ndarray, labels: Sequence[str], kind: str, slot: str, closed: b
                 t = compose(lab, ((kind, slot, v),)) or lab
                 truth[t] = truth.get(t, 0.0) + pv * w / share
         truths.append(truth)
+    if outside > 0:  # the carriers weigh ``mass`` of the head, the labels without ``outside``
+        scale = mass / (mass + outside)
+        truths = [{t: w * scale for t, w in truth.items()} for truth in truths]
+        kept = sum(absent.values())
+        rest = {t: w / kept * outside / (mass + outside) for t, w in absent.items()}
+        if closed and "\0rest" in groups:  # "neither": the rest and the labels without
+            i = list(groups).index("\0rest")
+            for t, w in rest.items():
+                truths[i][t] = truths[i].get(t, 0.0) + w
+        else:
+            truths.append(rest)
+        mass = mass + outside
     whole: dict[str, float] = {}
     for truth in truths:
         for t, w in truth.items():
@@ -287,29 +315,40 @@ def choose_part(
     stated: Mapping[str, str] | None = None,
     slots: Sequence[str] | None = None,
     closed_target: bool = True,
+    no_value: bool = False,
 ) -> PartQuestion:
     """The part question worth most (see the module doc); ``slots`` limits the slots asked
-    (a wizard's question type), ``stated`` the slot values the command gave (never asked)."""
+    (a wizard's question type), ``stated`` the slot values the command gave (never asked).
+
+    ``no_value`` says who answers. False (a person, the SCOUT replies, the person-like
+    oracle): asked which way to turn about a move, one cannot say; a label without the part
+    adds nothing to the question's value, and a part of the top-1's own clauses is asked
+    first. True (the exact oracle, :func:`~asktoact.policy.oracle.oracle_answer`): "that part
+    does not apply" is an answer, which tells the action's kind; the value prices it (see
+    :func:`_score`) and any leading label's part competes on that value alone."""
     p = np.asarray(p, dtype=np.float64).reshape(-1)
     q, labels = _head(p, classes)
-    # asked freely, a part of the top-1's own clauses first (never "which way should I move?"
-    # when it would turn and a part of the turn is worth asking); a part of another leading
-    # label's clause only when none of the top-1's is; a wizard's question type may concern any
+    # asked freely of a person, a part of the top-1's own clauses first (never "which way
+    # should I move?" when it would turn and a part of the turn is worth asking); a part of
+    # another leading label's clause only when none of the top-1's is; a wizard's question
+    # type may concern any
     own = set(_parts_of(labels[0])[0]) | {"photo"}
     parts = candidate_parts(labels[:20])
     best = None
-    if slots is None:
+    if slots is None and not no_value:
         best = _best_part(
             q, labels, [c for c in parts if c[0] in own], stated, slots, closed_target
         )
     if best is None:
-        best = _best_part(q, labels, parts, stated, slots, closed_target)
+        best = _best_part(q, labels, parts, stated, slots, closed_target, no_value)
     if best is None:
         return PartQuestion("", "confirmation", 0.0, 0.0, 0.0, ("yes", "no"), labels[0])
     return replace(best, way=_agreed_way(q, labels, best, stated))
 
 
-def _best_part(q, labels, parts, stated, slots, closed_target) -> PartQuestion | None:
+def _best_part(
+    q, labels, parts, stated, slots, closed_target, no_value=False
+) -> PartQuestion | None:
     """The part of ``parts`` worth most (None when none is worth anything)."""
     best = None
     for kind, slot in parts:
@@ -318,7 +357,7 @@ def _best_part(q, labels, parts, stated, slots, closed_target) -> PartQuestion |
         if slot == "traversal" and not _passable(part_value(labels[0], "goto", "target")):
             continue  # no "through" a couch: a mode is asked only of a room or a doorway
         closed = closed_target and slot == "target"
-        gain, entropy, options = _score(q, labels, kind, slot, closed)
+        gain, entropy, options = _score(q, labels, kind, slot, closed, no_value)
         value = gain - PART_COST.get(slot, 0.005)
         if gain > 1e-9 and (best is None or (value, entropy) > (best.value, best.entropy)):
             best = PartQuestion(kind, slot, value, gain, entropy, options)

@@ -400,6 +400,19 @@ def answer_source(cfg: EvalConfig) -> str:
     return "noisy-oracle" if cfg.epsilon or cfg.delta else "oracle"
 
 
+NO_VALUE_SOURCES = ("oracle", "noisy-oracle")
+"""The answer sources that say "that part does not apply" (NO_VALUE) of a part the gold label
+lacks: both oracles read the gold label (policy/oracle.py); a person, the SCOUT replies
+(``--answers scout``) and the person-like oracle beside them do not."""
+
+
+def says_no_value(cfg: EvalConfig) -> bool:
+    """Whether this evaluation's answers can be "that part does not apply": the agents it
+    builds take it as :attr:`~asktoact.policy.agent.AskToAct.no_value_answers`, so the parts
+    mechanism values a question for the answerer that will answer it (policy/parts.py)."""
+    return answer_source(cfg) in NO_VALUE_SOURCES
+
+
 def oracle_info(cfg: EvalConfig) -> dict:
     """The oracle's description for ``metrics.json`` and the tables."""
     return {
@@ -444,7 +457,14 @@ def evaluate(cfg: EvalConfig, out_dir: str | Path, *, log=print) -> dict:
     val, test = score_rows(model, splits["validation"]), score_rows(model, splits[cfg.split])
     reject, reject_metrics = fit_and_report(model, splits["train"], val, test)  # raw softmax
     typer = _typer(cfg, val, classes, info)
-    probe = AskToAct(policy=ThresholdPolicy(tau=0.0), typer=typer, mechanism=cfg.mechanism, k=cfg.k)
+    no_value = says_no_value(cfg)  # the oracle's answers: the question valued for them
+    probe = AskToAct(
+        policy=ThresholdPolicy(tau=0.0),
+        typer=typer,
+        mechanism=cfg.mechanism,
+        k=cfg.k,
+        no_value_answers=no_value,
+    )
     answer, source = make_answerer(cfg, classes), answer_source(cfg)
     now, if_asked = counterfactual(probe, model, val, classes, answer)
     write_distributions(
@@ -479,7 +499,9 @@ def evaluate(cfg: EvalConfig, out_dir: str | Path, *, log=print) -> dict:
         folds=cfg.folds,
     )
     policy, points, best = fit_policy(cfg, validation)
-    agent = AskToAct(policy=policy, typer=typer, mechanism=cfg.mechanism, k=cfg.k)
+    agent = AskToAct(
+        policy=policy, typer=typer, mechanism=cfg.mechanism, k=cfg.k, no_value_answers=no_value
+    )
     episodes = run_episodes(
         agent, model, test, classes, answer, source, outcomes and outcomes["test"]
     )
@@ -496,6 +518,7 @@ def evaluate(cfg: EvalConfig, out_dir: str | Path, *, log=print) -> dict:
     metrics.update(
         {
             "tau": best["tau"],
+            "no_value_answers": no_value,  # the parts question valued for the oracle's answers
             "policy": cfg.policy,
             "mechanism": cfg.mechanism,
             "lambda": cfg.lam,

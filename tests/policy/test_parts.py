@@ -124,3 +124,35 @@ def test_a_part_of_another_kind_than_the_top_1_is_not_asked_freely():
     p = np.array([0.3, 0.0, 0.0, 0.0, 0.0, 0.3, 0.2, 0.2, 0.0]) + 1e-4
     pq = choose_part(p / p.sum(), TURNS)
     assert pq.kind == "turn"
+
+
+def test_an_answerer_that_says_no_value_is_asked_about_another_kind_a_person_is_not():
+    # the turns hold 0.6, the moves 0.4: a person asked the moves' way about a turn cannot
+    # say, so the turn's amount is asked; the exact oracle answers "no value" for a turn,
+    # which tells the kind, and the moves' way (1.8 m apart) is then worth more
+    p = np.array([0.3, 0.0, 0.0, 0.0, 0.0, 0.3, 0.2, 0.2, 0.0]) + 1e-4
+    p = p / p.sum()
+    person = choose_part(p, TURNS)
+    oracle = choose_part(p, TURNS, no_value=True)
+    assert (person.kind, person.slot) == ("turn", "angle")
+    assert (oracle.kind, oracle.slot) == ("move", "direction") and oracle.gain > person.gain
+    q = as_question(oracle, TURNS[0])
+    assert oracle_answer(q, "turn right 45 degrees") == NO_VALUE
+    assert apply_answer(p, TURNS, q, NO_VALUE) == "turn right 45 degrees"
+    assert apply_answer(p, TURNS, q, "back") == "move back 3 feet"
+
+
+def test_the_agent_values_a_question_for_its_answerer_and_never_stores_it(tmp_path):
+    from asktoact.policy import load_agent, save_policy
+
+    p = np.array([0.3, 0.0, 0.0, 0.0, 0.0, 0.3, 0.2, 0.2, 0.0]) + 1e-4
+    p = p / p.sum()
+    kinds = {}
+    for no_value in (False, True):
+        agent = AskToAct(
+            policy=ThresholdPolicy(tau=1.0), mechanism="parts", no_value_answers=no_value
+        )
+        kinds[no_value] = agent.decide(p, TURNS, "turn a bit").question.kind
+    assert kinds == {False: "turn", True: "move"}
+    save_policy(tmp_path, agent)  # the live loop's agent answers to a person
+    assert load_agent(tmp_path).no_value_answers is False
