@@ -227,10 +227,13 @@ def _score(
 ):
     """(gain, entropy, options) of asking a part, in metres of expected execution error.
 
-    The part's value is taken as independent of the label's other parts (a model's labels tie
-    "30 degrees" to "left" only by how often they were said together; the answer "30 degrees"
-    says nothing of the way): over the labels that carry the part, the truth is any of them
-    with any of the part's values, weighted by the part's marginal and the label's share. The
+    ``no_value`` says who answers (:func:`choose_part`). A person's value is taken as
+    independent of the label's other parts (a model's labels tie "30 degrees" to "left" only by
+    how often they were said together; the answer "30 degrees" says nothing of the way): over
+    the labels that carry the part, the truth is any of them with any of the part's values,
+    weighted by the part's marginal and the label's share. The exact oracle's value is the gold
+    label's, a label of the vocabulary with its parts as they go together: with ``no_value``
+    the truth after a value is the labels that carry it, as they are (joint). The
     gain is the expected error of acting on the top-1 now, less that of acting, after each
     answer, on the most probable label with the answered value written in. A label without
     the part gets no value named for it (a person asked which way to turn cannot say one for
@@ -263,14 +266,22 @@ def _score(
     groups: dict[str, list[str]] = {}
     for v in named:
         groups.setdefault(v if not closed or v in options else "\0rest", []).append(v)
-    truths = []
+    held = sum(w for w, lab in carriers if part_value(lab, kind, slot) in named)
+    if no_value and held <= 0:
+        return 0.0, entropy, options
+    truths = []  # one per answer group, in the order of ``groups``
     for values in groups.values():
         truth: dict[str, float] = {}
-        for v in values:
-            pv = table[v][0] / mass
+        if no_value:  # the oracle's value is the gold label's: the labels carrying it, as they are
             for w, lab in carriers:
-                t = compose(lab, ((kind, slot, v),)) or lab
-                truth[t] = truth.get(t, 0.0) + pv * w / share
+                if part_value(lab, kind, slot) in values:
+                    truth[lab] = truth.get(lab, 0.0) + w / held
+        else:  # a person's value: any of the group's values with any carrier (factored)
+            for v in values:
+                pv = table[v][0] / mass
+                for w, lab in carriers:
+                    t = compose(lab, ((kind, slot, v),)) or lab
+                    truth[t] = truth.get(t, 0.0) + pv * w / share
         truths.append(truth)
     if outside > 0:  # the carriers weigh ``mass`` of the head, the labels without ``outside``
         scale = mass / (mass + outside)
@@ -291,7 +302,7 @@ def _score(
     first = max(whole, key=whole.get)  # what it acts on unasked, under the same belief
     now = sum(w * execution_error(first, t) for t, w in whole.items())
     after = 0.0
-    for truth in truths:  # after each answer: the most probable label with its value
+    for truth in filter(None, truths):  # after each answer: the most probable label with it
         act = max(truth, key=truth.get)
         after += sum(w * execution_error(act, t) for t, w in truth.items())
     return max((now - after) * mass, 0.0), entropy, options
