@@ -9,7 +9,9 @@ answered group, so the expected success after asking is ``sum_v max_{y: part(y) 
 and the question's value is that minus ``max_y p_y`` (what acting now gets), less the part's
 cost of asking (:data:`PART_COST`: a yes-or-no question is cheaper than an amount). The robot
 asks the part worth most; a part the command states is worth nothing (it is never asked again);
-when no part separates the probable labels it asks to confirm the top-1. The options offered
+when no part separates the probable labels it asks to confirm the top-1. The value depends on
+who answers (``no_value`` of :func:`choose_part`): a person cannot say "that part does not
+apply", the exact oracle can (and so tells the action's kind). The options offered
 are the part's two most probable values over the whole distribution (``How far should I move,
 2 feet or 6 feet?`` even when the top-5 labels all say 4 feet), and in a compound command the
 question names its clause ("First, the turn: which way should I turn, left or right?").
