@@ -22,7 +22,13 @@ from asktoact.grounding.labels import (
     parse_label,
 )
 from asktoact.grounding.numbers import number_problem
-from asktoact.grounding.reader import NEITHER, Answer, is_yes_no, read_answer  # noqa: F401  (re-exported)
+from asktoact.grounding.reader import (  # noqa: F401  (re-exported)
+    NEITHER,
+    Answer,
+    is_yes_no,
+    other_part_only,
+    read_answer,
+)
 
 CANCELLED = "cancelled"
 REJECTED = "rejected"
@@ -90,6 +96,15 @@ def said_without_answer(answer: Answer) -> str:
     return f"I couldn't use {voice.quote(answer.text)}{why}, so I won't move."
 
 
+def said_for_other_part(values) -> str:
+    """What the robot says when a reply answered another part than the one asked ("two
+    meters" to "How far should I turn?"): it cannot use it for that question, and it does not
+    move on a guess of the part it asked about."""
+    from asktoact.episodes import voice
+
+    return f"I can't use {voice.join([voice.quote(v) for v in values])} for that, so I won't move."
+
+
 def meaningless(instruction: str) -> bool:
     """A command without a single letter or digit (only punctuation, or only the replacement
     characters of unreadable bytes): there is nothing to ground, so it is refused."""
@@ -112,7 +127,10 @@ def refuses(reject, probs, instruction: str) -> bool:
 
 _NOT_PLACES = {"bit", "little", "more", "while", "way", "around", "further", "farther", "there",
                "here", "it", "that", "this", "up", "down", "over", "again", "on", "ahead", "some",
-               "few", "next", "other", "behind", "front", "wall", "end"}  # fmt: skip
+               "few", "next", "other", "behind", "front", "wall", "end",
+               # a small amount said as a goto's object ("move slightly", "go back a tad")
+               "slightly", "tad", "touch", "smidge", "smidgen", "tiny", "wee", "teeny", "bitty",
+               "hair", "notch", "skosh", "nudge", "fraction", "lot"}  # fmt: skip
 
 
 _LEAD = re.compile(
