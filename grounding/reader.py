@@ -59,11 +59,41 @@ _PREPOSITIONS = frozenset("to into through toward towards onto at".split())
 _JOINERS = frozenset({"then", "and", ","})
 _SOCIAL = re.compile(
     r"^(?:(?:ok(?:ay)?|great|good|cool|nice|perfect|awesome)[\s,]*)*(?:thanks?(?:\s+you)?"
-    r"|thank\s+you(?:\s+very\s+much)?|ty|cheers|good\s+job|well\s+done|nice\s+work"
-    r"|hello|hi|hey)(?:\s+(?:robot|so\s+much|again))?$"
+    r"|thank\s+you(?:\s+very\s+much)?|ty|cheers|(?:good|nice|great)\s+(?:job|work)|well\s+done"
+    r"|hello|hi|hey|good\s+(?:morning|afternoon|evening))"
+    r"(?:\s+(?:robot|so\s+much|again|a\s+lot|very\s+much|buddy|there|mate))*$"
     r"|^(?:where|what|who|why|how)\b.*\b(?:you|your)\b.*$|^(?:are|do|did|is)\s+you\b.*$"
     r"|^i\s+(?:was|am)\s+asking\b"
 )
+_INTERROGATIVE = re.compile(
+    r"^(?:what|whats|where|wheres|who|whos|why|how|hows|when|which)\b"
+    r"|^(?:is|are|am|do|does|did|was|were|have|has|will|would|should|could|can|may)\s+"
+    r"(?:you|i|we|it|there|the|this|that|they|he|she|your|my)\b"
+)
+"""A question: a wh-word first, or an auxiliary before its subject ("is it", "do you", not
+"do a barrel roll")."""
+_ACTION_WORD = re.compile(
+    r"\b(?:turn|turning|rotate|rotating|spin|spinning|move|moving|go|going|drive|driving|head"
+    r"|back|face|facing|take|snap|send|navigate|proceed|walk|travel|enter|continue|keep|come"
+    r"|get|pivot|photo|picture|pic|image|stop|cancel)s?\b"
+)
+
+
+def not_a_command(text: object) -> str | None:
+    """``"social"`` for talk that is no command ("thanks", "nice job robot", "hello") and
+    ``"question"`` for a question to the robot that asks for no action ("what's two plus two",
+    "where are you?", "is it raining"); None for anything else, a command put as a question
+    included ("can you turn left?", "could you go to the kitchen"). Never raises."""
+    t = prepare(text).replace("'", "").rstrip(" ?.!")
+    if not t:
+        return None
+    if _SOCIAL.search(t):
+        return "question" if _INTERROGATIVE.match(t) else "social"
+    if _INTERROGATIVE.match(t) and not _ACTION_WORD.search(t):
+        return "question"
+    return None
+
+
 _VAGUE = re.compile(
     r"\b(?:a\s+(?:bit|little|tad|touch|smidge)|bit|little|some(?:\s+more)?|more|less|further"
     r"|farther|not\s+(?:too|that|so)\s+(?:far|much)|a\s+few|couple|far|enough|not\s+sure"

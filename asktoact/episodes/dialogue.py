@@ -114,13 +114,20 @@ def meaningless(instruction: str) -> bool:
 def rejected_words(instruction: str) -> str:
     """What the robot says to a command it refuses."""
     from asktoact.episodes import voice
+    from asktoact.grounding.reader import not_a_command
 
+    kind = not_a_command(instruction)
+    if kind is not None:  # talk, not a command: answered as talk
+        return voice.not_a_command(instruction, kind)
     return voice.refused(instruction, number_problem(instruction))
 
 
 def refuses(reject, probs, instruction: str) -> bool:
-    """Whether the live loop refuses a command: a number it cannot use, or the reject option."""
-    if number_problem(instruction) is not None:
+    """Whether the live loop refuses a command: talk that is no command ("thanks", "what's two
+    plus two": grounding.reader.not_a_command), a number it cannot use, or the reject option."""
+    from asktoact.grounding.reader import not_a_command
+
+    if number_problem(instruction) is not None or not_a_command(instruction) is not None:
         return True
     return reject is not None and reject.refuses(probs, instruction)
 

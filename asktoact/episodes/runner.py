@@ -54,7 +54,7 @@ from asktoact.episodes.record import EpisodeRecord
 from asktoact.grounding.labels import actions_of, canonicalize, normalize_text, split_clauses
 from asktoact.grounding.observations import needs_observations
 from asktoact.grounding.parts_view import command_parts
-from asktoact.grounding.reader import command_text
+from asktoact.grounding.reader import command_text, not_a_command
 from asktoact.grounding.replies import stated_slots
 from asktoact.policy.choice import LABEL_SLOT, named_option
 from asktoact.sim.config import RESET_SEED
@@ -209,7 +209,10 @@ class EpisodeRunner:
         )
         t["grounding"] = time.perf_counter()
         decision = self.agent.decide(probs, self.classes, text, outcomes=self._outcomes(probs))
-        if self.reject is not None and not decision.asked and not meaningless(text):
+        # talk that is no command ("thanks", "what's two plus two", "where is the kitchen?")
+        # moves nothing and is answered as talk, before any place or thing it names is read
+        talk = self.reject is not None and not_a_command(text) is not None
+        if self.reject is not None and not decision.asked and not meaningless(text) and not talk:
             # a way to turn the person did not say is asked, never guessed ("rotate 90")
             turn_q = unstated_turn_question(text, decision.top_labels[0])
             if turn_q is not None:
@@ -218,21 +221,21 @@ class EpisodeRunner:
         # the garage and take a picture": its unknown word is the place's name)
         place = (
             None
-            if self.reject is None or meaningless(text)
+            if self.reject is None or meaningless(text) or talk
             else unknown_place(text, decision.top_labels[0], self.env)
         )
         # a thing described as the world has it not ("the red chair"), or named as the world
         # has it where the model's top-1 goes elsewhere ("the chair"): said so, or gone to
         thing = (
             None
-            if place is not None or self.reject is None or meaningless(text)
+            if place is not None or self.reject is None or meaningless(text) or talk
             else unknown_description(text, decision.top_labels[0], self.env)
         )
         if place is None and thing is None and self.reject is not None and not meaningless(text):
-            place = named_target(text, decision.top_labels[0], self.env)
+            place = None if talk else named_target(text, decision.top_labels[0], self.env)
             if place is None and decision.asked:  # said word for word as the top-1 reads
-                place = said_as_read(text, decision.top_labels[0], self.env)
-        refused = (
+                place = None if talk else said_as_read(text, decision.top_labels[0], self.env)
+        refused = talk or (
             place is None
             and thing is None
             and (

@@ -195,6 +195,17 @@ def refused(instruction: str, problem: str | None = None) -> str:
     return f"I didn't understand {quote(instruction)}, so I didn't move."
 
 
+def not_a_command(instruction: str, kind: str) -> str:
+    """Talk that is no command: thanks or a greeting is answered, a question to the robot is
+    said to be one it cannot answer; neither moves the robot."""
+    if kind == "question":
+        return (
+            f"I can't answer questions like {quote(instruction)}; I only carry out commands, "
+            "so I didn't move."
+        )
+    return "You're welcome. Tell me where to go or how to turn, and I'll do it."
+
+
 def called_off() -> str:
     """A person called the episode off."""
     return "OK, I won't do anything."

@@ -70,6 +70,7 @@ def test_exchanges_are_many_and_cover_every_class():
         "said-as-read",
         "unstated-turn",
         "compound-one-vague",
+        "not-a-command",
     } <= classes
 
 

@@ -329,3 +329,28 @@ def test_a_reply_that_repeats_the_command_is_not_refused():
     a = read_answer(TURN_ANGLE, "two feet")  # "go forward two feet", asked about a turn
     assert other_part_only(TURN_ANGLE, a) == ("2 feet",)
     assert other_part_only(TURN_ANGLE, a, {"direction": "forward", "distance": "2 feet"}) is None
+
+
+@pytest.mark.parametrize(
+    ("text", "kind"),
+    [
+        ("what's two plus two", "question"),
+        ("Where are you right now?", "question"),
+        ("is it raining", "question"),
+        ("which way is north", "question"),
+        ("thanks a lot", "social"),
+        ("nice job robot", "social"),
+        ("good morning", "social"),
+        ("can you turn left?", None),
+        ("could you go to the kitchen", None),
+        ("do a barrel roll", None),
+        ("what about turning left", None),
+        ("turn left", None),
+        ("", None),
+        ("???", None),
+    ],
+)
+def test_talk_that_is_no_command_is_told_apart_from_commands(text, kind):
+    from asktoact.grounding.reader import not_a_command
+
+    assert not_a_command(text) == kind
