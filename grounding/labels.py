@@ -242,11 +242,13 @@ def parse_clause(clause: str) -> Action:
 # ---------------------------------------------------------------- whole labels
 
 _SPLIT = re.compile(
-    r"\s*,(?!\d{3}(?!\d))\s*|\s+(?:and\s+)?then\s+|\s+and\s+(?=(?:turn|move|send|take|image|photo|go|face|back)\b)"
+    r"\s*,(?!\d{3}(?!\d))\s*|\s+(?:and\s+)?then\s+|\s+and\s+(?=(?:turn|move|send|take|image|photo|go|face|back"
+    r"|rotate|spin|pivot|drive|head|walk|enter|proceed|travel|navigate|snap|capture|grab|shoot)\b)"
 )
 _CONNECTIVES = {"then", "and", "and then", "next", "can you", "could you", "please", "robot"}
 _PHOTO_SUFFIX = re.compile(
-    r"^(?P<head>.+?)\s+(?P<photo>(?:send|take)\s+(?:an?\s+)?(?:image|photo|picture))$"
+    r"^(?P<head>.+?)\s+(?P<photo>(?:send|take|snap|capture|grab|shoot)\s+(?:an?\s+)?"
+    r"(?:image|photo|picture|pic|snapshot|shot))$"
 )
 
 
@@ -282,7 +284,19 @@ def split_clauses(text: str) -> list[str]:
         for p in _RUN_ON_ACTION.sub(r"\1, ", part or "").split(", "):
             m = _PHOTO_SUFFIX.match(p)  # "turn to face north send image"
             out.extend([m.group("head"), m.group("photo")] if m else [p])
-    return [p for p in out if p and p.strip() and p.strip() not in _CONNECTIVES]
+    kept = [p for p in out if p and p.strip() and p.strip() not in _CONNECTIVES]
+    return [p for p in kept if not _filler_only(p)] or kept  # "ok" alone stays itself
+
+
+_FILLERS = frozenset(
+    "then and next can could would will you please robot okay ok now so um uh well".split()
+)
+"""Words a clause of only which says nothing ("can you please" before "take a pic")."""
+
+
+def _filler_only(clause: str) -> bool:
+    words = clause.split()
+    return bool(words) and all(w in _FILLERS for w in words)
 
 
 def parse_label(text: object) -> ParsedLabel:

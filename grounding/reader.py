@@ -409,6 +409,15 @@ def _closed_value(question, t: str, value: str | None, slots: dict) -> str | Non
     if re.match(r"^(?:neither|none|no|not\s+(?:either|those))\b", t):
         return NEITHER
     other = slots.get(question.slot)
+    if other:  # "the tv one" to "the stairwell hallway or the tv hallway?": part of one name
+        words = set(other.split()) - _DETERMINERS
+        named = [o for o in question.options if words and words <= set(o.split())]
+        if len(named) == 1:
+            slots[question.slot] = named[0]
+            return named[0]
+        if named:  # "the hallway" when both are hallways: which one is still not said
+            slots.pop(question.slot, None)
+            return None
     return NEITHER if other and other not in question.options else None
 
 

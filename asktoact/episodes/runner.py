@@ -52,6 +52,7 @@ from asktoact.episodes.dialogue import (
 )
 from asktoact.episodes.record import EpisodeRecord
 from asktoact.grounding.labels import actions_of, canonicalize, normalize_text, split_clauses
+from asktoact.grounding.numbers import number_problem
 from asktoact.grounding.observations import needs_observations
 from asktoact.grounding.parts_view import command_parts
 from asktoact.grounding.reader import command_text, not_a_command
@@ -243,8 +244,17 @@ class EpisodeRunner:
             )
         )
         compose = None  # (clause labels, the index of the one clause asked about)
-        if not (refused or place or thing):  # every clause said whole: composed whole
-            got = self._clausewise(text, frame if self.config.use_frames else None, decision)
+        # a compound refused whole whose every clause is understood alone ("walk forward two
+        # feet and snap a picture") is composed from its clauses, not refused
+        whole_refused = (
+            refused and not talk and not meaningless(text) and number_problem(text) is None
+        )
+        if not (place or thing) and (not refused or whole_refused):
+            got = self._clausewise(
+                text, frame if self.config.use_frames else None, decision, whole_refused
+            )
+            if got is not None:
+                refused = False
             if isinstance(got, str):
                 place = got
             elif got is not None:  # one clause is vague: the question is about that clause
@@ -286,19 +296,24 @@ class EpisodeRunner:
         result.seconds = _stage_seconds(t)
         return result
 
-    def _clausewise(self, text: str, frame, decision):
+    def _clausewise(self, text: str, frame, decision, whole_refused: bool = False):
         """A command of two or three clauses, each grounded on its own, when the whole
         command's grounding would ask or drops a clause: the composed label when every clause
         is clear enough to act on ("turn left ninety then go forward 4 feet"); (the vague
         clause's decision, the clause labels, its index) when exactly one clause needs a
         question ("turn around and go forward a bit": how far); else None. A label space holds
-        few of the compounds people say, but its single clauses compose them."""
+        few of the compounds people say, but its single clauses compose them. With
+        ``whole_refused`` (the reject option refused the whole command) every clause must be
+        understood on its own, and the composition is used whatever the whole one read."""
         clauses = split_clauses(normalize_text(text))
         if not 2 <= len(clauses) <= 3:
             return None
         labels, asked = [], []
         for i, clause in enumerate(clauses):
-            d = self.agent.decide(self._probs(clause, frame), self.classes, clause)
+            probs = self._probs(clause, frame)
+            if whole_refused and refuses(self.reject, probs, clause):
+                return None
+            d = self.agent.decide(probs, self.classes, clause)
             if not d.top_labels:
                 return None
             if d.asked:
@@ -306,7 +321,7 @@ class EpisodeRunner:
             labels.append(d.top_labels[0])
         if any(a.kind in ("unparsed", "cancel", "stop") for x in labels for a in actions_of(x)):
             return None
-        if len(asked) == 1 and decision.asked and asked[0][1].question is not None:
+        if len(asked) == 1 and (decision.asked or whole_refused) and asked[0][1].question:
             i, d = asked[0]
             if len(actions_of(labels[i])) == 1:  # the clause is one action: the answer fills it
                 return d, labels, i
@@ -316,7 +331,11 @@ class EpisodeRunner:
         acts = actions_of(composed)
         if any(a.kind in ("unparsed", "cancel", "stop") for a in acts):
             return None
-        if not decision.asked and len(actions_of(decision.top_labels[0])) >= len(acts):
+        if (
+            not whole_refused
+            and not decision.asked
+            and len(actions_of(decision.top_labels[0])) >= len(acts)
+        ):
             return None  # the whole command's grounding has every clause
         return composed
 
