@@ -35,7 +35,7 @@ from asktoact.grounding.replies import (
     space_units,
     stated_slots,
 )
-from asktoact.grounding.slot_answers import DIRECTION_WORDS, parse_answer, yes_no
+from asktoact.grounding.slot_answers import DIRECTION_WORDS, parse_answer, turn_amounts, yes_no
 
 ANSWERED, COMMAND, CANCELLED = "answer", "command", "cancel"
 VAGUE, SOCIAL, UNREAD, SILENT = "vague", "social", "unread", "none"
@@ -316,9 +316,13 @@ def after_correction(t: str) -> tuple[str, bool]:
 
 def command_text(instruction: str) -> str:
     """What a spoken command finally means, for grounding: the instruction itself, or with its
-    self-repairs applied ("turn right, I mean left" -> "turn left")."""
+    self-repairs applied ("turn right, I mean left" -> "turn left") and its spoken turn amounts
+    in degrees ("a quarter turn to the left" -> "turn 90 degrees to the left";
+    :func:`~asktoact.grounding.slot_answers.turn_amounts`)."""
     t, corrected = after_correction(prepare(instruction))
-    return t if corrected else instruction
+    base = t if corrected else instruction
+    turned = turn_amounts(normalize_text(base))
+    return turned if turned != normalize_text(base) else base
 
 
 def is_yes_no(question) -> bool:

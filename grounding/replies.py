@@ -26,6 +26,7 @@ from asktoact.grounding.slot_answers import (
     angle_value,
     distance_value,
     spoken_amounts,
+    turn_amounts,
 )
 from asktoact.grounding.slot_answers import yes_no as read_yes_no
 
@@ -190,7 +191,8 @@ def stated_slots(instruction: object) -> dict[str, str]:
     belongs to is the classifier's job)."""
     # hedges before the command ("um move left two feet") and spoken amounts ("one and a half
     # feet") are read first, so the grammar sees the command itself
-    t = _HEDGE.sub("", spoken_amounts(space_units(normalize_text(instruction)))).strip()
+    t = _HEDGE.sub("", turn_amounts(spoken_amounts(space_units(normalize_text(instruction)))))
+    t = t.strip()
     parsed = parse_label(t)
     if len(parsed.actions) != 1 or number_problem(t):
         return {}

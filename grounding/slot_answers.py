@@ -102,6 +102,45 @@ def spoken_amounts(t: str) -> str:
     )
 
 
+_TURN_VERB = r"(?:turn|rotate|spin|pivot)"
+_TURN_PHRASES = (  # after spoken_amounts: "0.25 turn" -> "90 degrees"
+    (re.compile(rf"\b(?:all the way (?:a)?round|{_TURN_VERB}\s+(?:a)?round)\s+twice\b"), "360"),
+    (
+        re.compile(r"\b(?:an?\s+)?(?:full|whole|complete)\s+(?:turn|circle|rotation|spin|360)\b"),
+        "360",
+    ),
+    (re.compile(r"\b(?:an?\s+)?half\s+(?:turn|circle|rotation|spin)\b"), "180"),
+)
+
+
+def turn_amounts(text: str) -> str:
+    """A command's spoken turn amounts as degrees, so the grammar and the classifier read one
+    turn: "turn a quarter turn to the left" -> "turn 90 degrees to the left", "do a half turn"
+    -> "turn 180 degrees", "make three quarters of a turn right" -> "turn 270 degrees right",
+    "spin around twice" -> "turn 360 degrees"; text without one is returned unchanged."""
+    t = spoken_amounts(text)
+    changed = False
+    for pattern, degrees in _TURN_PHRASES:
+        t, n = pattern.subn(f"{degrees} degrees", t)
+        changed |= bool(n)
+
+    def _turns(m: re.Match) -> str:
+        value = parse_number(m.group(1))
+        return m.group(0) if value is None else f"{format_number(value * 360)} degrees"
+
+    t, n = re.subn(rf"\b({NUMBER_WORD_PATTERN})\s+turns?\b", _turns, t)
+    if not (changed or n):
+        return text
+    t = re.sub(
+        rf"\b(?:{_TURN_VERB}|do|make|take|perform|give\s+me)\s+(?:an?\s+)?(?=\d[\d.]*\s+degrees\b)",
+        "turn ",
+        t,
+    )
+    if not re.search(rf"\b{_TURN_VERB}\b", t):  # "a quarter turn to the left"
+        t = re.sub(r"(\d[\d.]*\s+degrees\b)", r"turn \1", t, count=1)
+    return re.sub(r"\s+", " ", t).strip()
+
+
 def _plus_half(m: re.Match) -> str:
     value = parse_number(m.group(1))
     if value is None:

@@ -203,7 +203,16 @@ def not_a_command(instruction: str, kind: str) -> str:
             f"I can't answer questions like {quote(instruction)}; I only carry out commands, "
             "so I didn't move."
         )
-    return "You're welcome. Tell me where to go or how to turn, and I'll do it."
+    said = instruction.lower()
+    if re.search(r"\b(?:hello|hi|hey|good\s+(?:morning|afternoon|evening))\b", said):
+        reply = "Hello."
+    elif re.search(r"\b(?:job|work|done|great|perfect|awesome)\b", said) and not re.search(
+        r"\bthank", said
+    ):
+        reply = "Thank you."
+    else:
+        reply = "You're welcome."
+    return f"{reply} Tell me where to go or how to turn, and I'll do it."
 
 
 def called_off() -> str:

@@ -354,3 +354,18 @@ def test_talk_that_is_no_command_is_told_apart_from_commands(text, kind):
     from asktoact.grounding.reader import not_a_command
 
     assert not_a_command(text) == kind
+
+
+@pytest.mark.parametrize(
+    ("text", "meant"),
+    [
+        ("turn a quarter turn to the left", "turn 90 degrees to the left"),
+        ("do a half turn", "turn 180 degrees"),
+        ("make three quarters of a turn right", "turn 270 degrees right"),
+        ("spin around twice", "turn 360 degrees"),
+        ("turn left", "turn left"),
+        ("go forward a quarter of a meter", "go forward a quarter of a meter"),
+    ],
+)
+def test_spoken_turn_amounts_are_read_as_degrees(text, meant):
+    assert command_text(text) == meant
