@@ -413,9 +413,18 @@ def _closed_value(question, t: str, value: str | None, slots: dict) -> str | Non
     if re.match(r"^(?:neither|none|no|not\s+(?:either|those))\b", t):
         return NEITHER
     other = slots.get(question.slot)
-    if other:  # "the tv one" to "the stairwell hallway or the tv hallway?": part of one name
-        words = set(other.split()) - _DETERMINERS
+    # "the tv one" to "the stairwell hallway or the tv hallway?", "the one ahead" to "the
+    # doorway ahead or the dark room - hall doorway?": words of one option's name only
+    said = other or re.sub(r"^(?:(?:yeah|yes|ok(?:ay)?|um+|uh+|please|i\s+mean)[\s,]+)+", "", t)
+    if said:
+        words = (
+            set(re.findall(r"[a-z0-9']+", said))
+            - _DETERMINERS
+            - {"one", "please", "go", "between", "and"}
+        )
         named = [o for o in question.options if words and words <= set(o.split())]
+        if named and not other:
+            slots.pop("direction", None)  # "ahead" named the doorway, not a way to move
         if len(named) == 1:
             slots[question.slot] = named[0]
             return named[0]

@@ -40,6 +40,7 @@ import numpy as np
 
 from asktoact.grounding.labels import actions_of, parse_label
 from asktoact.grounding.parts import clause_kinds, clause_slots
+from asktoact.grounding.phrases import place_words
 from asktoact.grounding.replies import AMOUNT
 from asktoact.policy.fill import set_action_slot
 from asktoact.policy.oracle import NEITHER, NO_VALUE
@@ -427,7 +428,7 @@ def question_words(pq: PartQuestion, top: str) -> str:
         )
     elif pq.slot == "target":
         noun = "Which room" if opts and all(_ROOMISH.search(o) for o in opts) else "Where to"
-        text = f"{noun}: " + " or ".join(f"the {o}" for o in opts) + "?" if opts else "Where?"
+        text = f"{noun}: " + " or ".join(place_words(o) for o in opts) + "?" if opts else "Where?"
     else:
         text = "Should I send a picture?"
     kinds, _, _ = _parts_of(top)
