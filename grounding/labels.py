@@ -241,9 +241,17 @@ def parse_clause(clause: str) -> Action:
 
 # ---------------------------------------------------------------- whole labels
 
+ACTION_VERBS = (
+    "turn", "rotate", "spin", "pivot", "face", "move", "go", "drive", "head", "back", "walk",
+    "enter", "proceed", "travel", "navigate", "continue", "advance", "reverse", "scoot",
+    "nudge", "take", "send", "snap", "capture", "grab", "shoot",
+)  # fmt: skip
+"""Verbs a person starts an action with (the grammar's own and the ones people say for them):
+a clause starts at "and <verb>", and the reject option counts them as known words."""
 _SPLIT = re.compile(
-    r"\s*,(?!\d{3}(?!\d))\s*|\s+(?:and\s+)?then\s+|\s+and\s+(?=(?:turn|move|send|take|image|photo|go|face|back"
-    r"|rotate|spin|pivot|drive|head|walk|enter|proceed|travel|navigate|snap|capture|grab|shoot)\b)"
+    r"\s*,(?!\d{3}(?!\d))\s*|\s+(?:and\s+)?then\s+|\s+and\s+(?=(?:image|photo|"
+    + "|".join(ACTION_VERBS)
+    + r")\b)"
 )
 _CONNECTIVES = {"then", "and", "and then", "next", "can you", "could you", "please", "robot"}
 _PHOTO_SUFFIX = re.compile(

@@ -26,7 +26,13 @@ import difflib
 import re
 from dataclasses import dataclass, field
 
-from asktoact.grounding.labels import COMPASS, normalize_text, parse_label, split_clauses
+from asktoact.grounding.labels import (
+    ACTION_VERBS,
+    COMPASS,
+    normalize_text,
+    parse_label,
+    split_clauses,
+)
 from asktoact.grounding.numbers import NUMBER_WORD_PATTERN, fix_number_typos, parse_number
 from asktoact.grounding.replies import (
     AMOUNT,
@@ -73,9 +79,10 @@ _INTERROGATIVE = re.compile(
 """A question: a wh-word first, or an auxiliary before its subject ("is it", "do you", not
 "do a barrel roll")."""
 _ACTION_WORD = re.compile(
-    r"\b(?:turn|turning|rotate|rotating|spin|spinning|move|moving|go|going|drive|driving|head"
-    r"|back|face|facing|take|snap|send|navigate|proceed|walk|travel|enter|continue|keep|come"
-    r"|get|pivot|photo|picture|pic|image|stop|cancel)s?\b"
+    r"\b(?:"
+    + "|".join(ACTION_VERBS)
+    + r"|turning|rotating|spinning|moving|going|driving|facing|walking|keep|get|come|photo|picture"
+    r"|pic|image|stop|cancel)s?\b"
 )
 
 

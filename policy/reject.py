@@ -41,12 +41,13 @@ _GRID_TOP1 = tuple(np.round(np.arange(0.0, 0.5001, 0.01), 2))
 
 
 def _grammar_words() -> frozenset:
-    from asktoact.grounding.labels import COMPASS
+    from asktoact.grounding.labels import ACTION_VERBS, COMPASS
     from asktoact.grounding.numbers import TENS_WORDS, UNITS_WORDS
     from asktoact.grounding.slot_answers import DIRECTION_WORDS, LENGTH_UNITS
 
     return frozenset(
         {
+            *ACTION_VERBS,
             *DIRECTION_WORDS,
             *LENGTH_UNITS,
             *COMPASS,
