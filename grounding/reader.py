@@ -328,8 +328,25 @@ def command_text(instruction: str) -> str:
     :func:`~asktoact.grounding.slot_answers.turn_amounts`)."""
     t, corrected = after_correction(prepare(instruction))
     base = t if corrected else instruction
-    turned = turn_amounts(normalize_text(base))
+    turned = photo_verbs(turn_amounts(normalize_text(base)))
     return turned if turned != normalize_text(base) else base
+
+
+_PHOTO_VERB = r"(^|\band\s+|\bthen\s+|\bplease\s+|,\s*)(?:photograph|film|shoot)"
+
+
+def photo_verbs(t: str) -> str:
+    """ "photograph" said as the verb of a photo request, in the grammar's words: "photograph
+    it" / "the room" -> "take a picture", "photograph the barrel" -> "take a picture of the
+    barrel" (the noun, "a photograph", is left alone)."""
+    t = re.sub(
+        _PHOTO_VERB + r"\s+(?:it|this|that|them|there|the\s+(?:room|area|place|scene)|everything"
+        r"|what\s+you\s+see)\b",
+        r"\1take a picture",
+        t,
+    )
+    t = re.sub(_PHOTO_VERB + r"\s+(?=(?:the|a|an|that|this)\b)", r"\1take a picture of ", t)
+    return re.sub(_PHOTO_VERB + r"\s*$", r"\1take a picture", t)
 
 
 def is_yes_no(question) -> bool:
@@ -441,6 +458,22 @@ def _closed_value(question, t: str, value: str | None, slots: dict) -> str | Non
     return NEITHER if other and other not in question.options else None
 
 
+_COUPLE = re.compile(
+    r"\b(?:a\s+)?couple(?:\s+of)?\s+(?=(?:feet|foot|ft|meters?|metres?|inches|inch|yards?|degrees?)\b)"
+)
+_OTHER_WAY = re.compile(r"\b(?:the\s+)?(?:other|opposite)\s+(?:way|direction)\b")
+_OPPOSITE = {"left": "right", "right": "left", "forward": "back", "back": "forward"}
+
+
+def _question_way(question) -> str | None:
+    """The way an amount question names ("How far should I move forward?"), when it names one."""
+    words = re.findall(r"[a-z]+", str(getattr(question, "text", "")).lower())
+    for w in words:
+        if w in _OPPOSITE:
+            return w
+    return None
+
+
 def read_answer(question, text: object) -> Answer:
     """Read a reply to ``question`` (a :class:`~asktoact.policy.questions.Question`). Never
     raises."""
@@ -462,8 +495,15 @@ def read_answer(question, text: object) -> Answer:
     options = () if question.proposed is not None else tuple(question.options)
     closed = bool(getattr(question, "closed", False))
     body = re.sub(r"^(?:neither|none)(?:\s+of\s+(?:them|those))?[\s,]+(?=\w)", "", t)
+    # an answer of "a couple" of a unit is read as two of it (a documented choice; "a few"
+    # stays vague and is not acted on)
+    body = _COUPLE.sub("2 ", body)
+    reverse = _OTHER_WAY.search(body) and _question_way(question)
     reply = read_reply(body, slot, options, yes_no=is_yes_no(question))
     slots = dict(reply.slots)
+    if reverse:  # "no, the other way" to "How far should I move forward?": the way reversed
+        slots = {"direction": _OPPOSITE[reverse]}
+        return Answer(raw, None, slots, status=ANSWERED)
     if slots.get("target") and _not_a_place(slots["target"]):
         slots.pop("target")
     if slot != "direction" and _POINTING.search(body):  # "the one to your left": which one,

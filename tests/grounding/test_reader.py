@@ -369,3 +369,26 @@ def test_talk_that_is_no_command_is_told_apart_from_commands(text, kind):
 )
 def test_spoken_turn_amounts_are_read_as_degrees(text, meant):
     assert command_text(text) == meant
+
+
+@pytest.mark.parametrize(
+    ("text", "meant"),
+    [
+        ("go over to the crate and photograph it", "go over to the crate and take a picture"),
+        ("photograph the room", "take a picture"),
+        ("please photograph the barrel", "please take a picture of the barrel"),
+        ("send me a photograph", "send me a photograph"),
+    ],
+)
+def test_photograph_said_as_a_verb_is_a_photo_request(text, meant):
+    assert command_text(text) == meant
+
+
+def test_a_couple_is_two_and_the_other_way_reverses_the_asked_way():
+    text = "How far should I move back, 6 feet or 4 feet?"
+    back = Question("distance", "distance", text, ("6 feet", "4 feet"), kind="move")
+    assert read_answer(back, "a couple of feet").value == "2 feet"
+    assert read_answer(back, "a few feet").status == VAGUE
+    other = read_answer(back, "no, the other way")
+    assert other.value is None and other.slots == {"direction": "forward"}
+    assert read_answer(back, "the other one").value == "4 feet"  # the other option offered
