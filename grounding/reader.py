@@ -346,7 +346,11 @@ def photo_verbs(t: str) -> str:
         t,
     )
     t = re.sub(_PHOTO_VERB + r"\s+(?=(?:the|a|an|that|this)\b)", r"\1take a picture of ", t)
-    return re.sub(_PHOTO_VERB + r"\s*$", r"\1take a picture", t)
+    t = re.sub(_PHOTO_VERB + r"\s*$", r"\1take a picture", t)
+    # the photo's other names ("take a snapshot", "grab a shot")
+    return re.sub(
+        r"\b((?:take|send|snap|grab|get)\s+(?:me\s+)?an?\s+)(?:snapshot|shot)\b", r"\1picture", t
+    )
 
 
 def is_yes_no(question) -> bool:

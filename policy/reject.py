@@ -68,6 +68,8 @@ def _grammar_words() -> frozenset:
             "head",
             "back",
             "up",
+            "off",  # "back off a little"
+            "away",
             "into",
             "through",
             "send",
