@@ -44,12 +44,19 @@ def run_predict(args: argparse.Namespace) -> int:
             "predict: no --model, using the demo's cached TF-IDF model (embedded data)",
             file=sys.stderr,
         )
+    from asktoact.grounding.reader import command_text
+
     clf = load_or_demo_model(args.model, log=lambda m: print(m, file=sys.stderr))
-    probs = np.asarray(clf.predict_proba([text])[0], dtype=np.float64)
+    # read as the live loop reads it: self-repairs applied, spoken turn amounts in degrees
+    read = command_text(text)
+    if read != text and not args.json:
+        print(f"predict: read as \u201c{read}\u201d", file=sys.stderr)
+    probs = np.asarray(clf.predict_proba([read])[0], dtype=np.float64)
     top = [(str(clf.classes_[i]), float(probs[i])) for i in top_k(probs, args.k)]
     gap = float(margin(probs))
     if args.json:
-        print(json.dumps({"text": text, "top": [list(t) for t in top], "margin": gap}))
+        out = {"text": text, "read": read, "top": [list(t) for t in top], "margin": gap}
+        print(json.dumps(out))
         return 0
     for label, prob in top:
         print(f"{prob:.4f}  {label}")
