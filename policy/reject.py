@@ -69,6 +69,7 @@ def _grammar_words() -> frozenset:
             "back",
             "up",
             "off",  # "back off a little"
+            "again",  # "then right again"
             "away",
             "into",
             "through",

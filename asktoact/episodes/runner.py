@@ -14,6 +14,7 @@ a Rerun recording through :class:`~asktoact.recording.recorder.Recorder`.
 
 from __future__ import annotations
 
+import re
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass, replace
@@ -51,7 +52,13 @@ from asktoact.episodes.dialogue import (
     unstated_turn_question,
 )
 from asktoact.episodes.record import EpisodeRecord
-from asktoact.grounding.labels import actions_of, canonicalize, normalize_text, split_clauses
+from asktoact.grounding.labels import (
+    ACTION_VERBS,
+    actions_of,
+    canonicalize,
+    normalize_text,
+    split_clauses,
+)
 from asktoact.grounding.numbers import number_problem
 from asktoact.grounding.observations import needs_observations
 from asktoact.grounding.parts_view import command_parts
@@ -93,6 +100,28 @@ class RunnerConfig:
     seed: int = RESET_SEED  # reset seed of every episode
     use_frames: bool = True  # give the command-time frame to models that read images
     record_frames: bool = True  # log command-time and after-action frames
+
+
+def _elliptical(clauses: list[str]) -> list[str]:
+    """A clause said without its verb takes the one before it ("turn right, then right
+    again" -> "turn right", "turn right again"; "go forward two feet and then three more")."""
+    out: list[str] = []
+    for c in clauses:
+        words = c.split()
+        if out and words and words[0] not in ACTION_VERBS and not _VERBLESS_OK.match(c):
+            verb = out[-1].split()[0]
+            if verb in ACTION_VERBS and _ELLIPTICAL.search(c):
+                c = f"{verb} {_LEADING_JOINERS.sub('', c)}"
+        out.append(c)
+    return out
+
+
+_ELLIPTICAL = re.compile(
+    r"^(?:(?:and|then|now|again)\s+)*(?:left|right|forward|back|backward|around|\d|one|two|three"
+    r"|four|five|six|seven|eight|nine|ten|another|more)\b"
+)
+_LEADING_JOINERS = re.compile(r"^(?:(?:and|then|now)\s+)+")
+_VERBLESS_OK = re.compile(r"^(?:send|take|image|photo|picture)\b")
 
 
 class EpisodeRunner:
@@ -305,7 +334,7 @@ class EpisodeRunner:
         few of the compounds people say, but its single clauses compose them. With
         ``whole_refused`` (the reject option refused the whole command) every clause must be
         understood on its own, and the composition is used whatever the whole one read."""
-        clauses = split_clauses(normalize_text(text))
+        clauses = _elliptical(split_clauses(normalize_text(text)))
         if not 2 <= len(clauses) <= 3:
             return None
         labels, asked = [], []

@@ -263,3 +263,11 @@ def test_spawn_without_a_display_is_a_clear_error(model_dir, tmp_path, capsys, m
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     rc = main(["demo", "--spawn", "--model", str(model_dir), "--record", str(tmp_path / "s.rrd")])
     assert rc == 2 and "--spawn needs a display" in capsys.readouterr().err
+
+
+def test_a_clause_said_without_its_verb_takes_the_one_before():
+    from asktoact.episodes.runner import _elliptical
+
+    assert _elliptical(["turn right", "then right again"]) == ["turn right", "turn right again"]
+    assert _elliptical(["move forward 2 feet", "take a picture"])[1] == "take a picture"
+    assert _elliptical(["go to the kitchen", "the tv room"])[1] == "the tv room"  # no way/amount
