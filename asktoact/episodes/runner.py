@@ -261,10 +261,16 @@ class EpisodeRunner:
             if place is not None or self.reject is None or meaningless(text) or talk
             else unknown_description(text, decision.top_labels[0], self.env)
         )
-        if place is None and thing is None and self.reject is not None and not meaningless(text):
-            place = None if talk else named_target(text, decision.top_labels[0], self.env)
+        if (
+            place is None
+            and thing is None
+            and self.reject is not None
+            and not meaningless(text)
+            and not talk
+        ):
+            place = named_target(text, decision.top_labels[0], self.env)
             if place is None and decision.asked:  # said word for word as the top-1 reads
-                place = None if talk else said_as_read(text, decision.top_labels[0], self.env)
+                place = said_as_read(text, decision.top_labels[0], self.env)
         refused = talk or (
             place is None
             and thing is None

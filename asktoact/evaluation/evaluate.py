@@ -413,6 +413,18 @@ def says_no_value(cfg: EvalConfig) -> bool:
     return answer_source(cfg) in NO_VALUE_SOURCES
 
 
+def eval_agent(cfg: EvalConfig, typer, policy) -> AskToAct:
+    """The agent an evaluation runs: ``policy`` with the run's typer, mechanism and top-k, and
+    its questions valued for the answerer that will answer them (:func:`says_no_value`)."""
+    return AskToAct(
+        policy=policy,
+        typer=typer,
+        mechanism=cfg.mechanism,
+        k=cfg.k,
+        no_value_answers=says_no_value(cfg),
+    )
+
+
 def oracle_info(cfg: EvalConfig) -> dict:
     """The oracle's description for ``metrics.json`` and the tables."""
     return {
@@ -457,14 +469,7 @@ def evaluate(cfg: EvalConfig, out_dir: str | Path, *, log=print) -> dict:
     val, test = score_rows(model, splits["validation"]), score_rows(model, splits[cfg.split])
     reject, reject_metrics = fit_and_report(model, splits["train"], val, test)  # raw softmax
     typer = _typer(cfg, val, classes, info)
-    no_value = says_no_value(cfg)  # the oracle's answers: the question valued for them
-    probe = AskToAct(
-        policy=ThresholdPolicy(tau=0.0),
-        typer=typer,
-        mechanism=cfg.mechanism,
-        k=cfg.k,
-        no_value_answers=no_value,
-    )
+    probe = eval_agent(cfg, typer, ThresholdPolicy(tau=0.0))
     answer, source = make_answerer(cfg, classes), answer_source(cfg)
     now, if_asked = counterfactual(probe, model, val, classes, answer)
     write_distributions(
@@ -499,9 +504,7 @@ def evaluate(cfg: EvalConfig, out_dir: str | Path, *, log=print) -> dict:
         folds=cfg.folds,
     )
     policy, points, best = fit_policy(cfg, validation)
-    agent = AskToAct(
-        policy=policy, typer=typer, mechanism=cfg.mechanism, k=cfg.k, no_value_answers=no_value
-    )
+    agent = eval_agent(cfg, typer, policy)
     episodes = run_episodes(
         agent, model, test, classes, answer, source, outcomes and outcomes["test"]
     )
@@ -518,7 +521,7 @@ def evaluate(cfg: EvalConfig, out_dir: str | Path, *, log=print) -> dict:
     metrics.update(
         {
             "tau": best["tau"],
-            "no_value_answers": no_value,  # the parts question valued for the oracle's answers
+            "no_value_answers": agent.no_value_answers,  # questions valued for the oracle
             "policy": cfg.policy,
             "mechanism": cfg.mechanism,
             "lambda": cfg.lam,

@@ -160,7 +160,7 @@ def evaluate_spoken(cfg, out_dir: str | Path, *, log=print) -> dict:
     from asktoact.evaluation import evaluate as ev
     from asktoact.grounding.data import load_splits
     from asktoact.grounding.models import load_model
-    from asktoact.policy import AskToAct, ThresholdPolicy
+    from asktoact.policy import ThresholdPolicy
     from asktoact.policy.ask import Validation
     from asktoact.policy.calibration import Calibration, gold_index
 
@@ -175,14 +175,7 @@ def evaluate_spoken(cfg, out_dir: str | Path, *, log=print) -> dict:
         )
     val = ev.score_rows(model, splits["validation"])
     typer = ev._typer(cfg, val, classes, info)
-    no_value = ev.says_no_value(cfg)  # the oracle answers: the question valued for it
-    probe = AskToAct(
-        policy=ThresholdPolicy(tau=0.0),
-        typer=typer,
-        mechanism=cfg.mechanism,
-        k=cfg.k,
-        no_value_answers=no_value,
-    )
+    probe = ev.eval_agent(cfg, typer, ThresholdPolicy(tau=0.0))
     answer = ev.make_answerer(cfg, classes)
     now, if_asked = ev.counterfactual(probe, model, val, classes, answer)
     calib = Calibration.fit(cfg.calibration, val.probs, gold_index(val.golds, classes))
@@ -202,9 +195,7 @@ def evaluate_spoken(cfg, out_dir: str | Path, *, log=print) -> dict:
         folds=cfg.folds,
     )
     policy, _, best = ev.fit_policy(cfg, validation)
-    agent = AskToAct(
-        policy=policy, typer=typer, mechanism=cfg.mechanism, k=cfg.k, no_value_answers=no_value
-    )
+    agent = ev.eval_agent(cfg, typer, policy)
     log(f"{len(rows)} Experiment 4 {cfg.split} rows with spoken forms; tau {best['tau']}")
     results, episodes = {}, []
     for form in TEXT_FORMS:

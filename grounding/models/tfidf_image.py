@@ -43,7 +43,13 @@ from asktoact.grounding.models.base import (
     softmax,
     write_manifest,
 )
-from asktoact.grounding.models.tfidf import TfidfConfig, _vectorizer, expand_sklearn, load_blocks
+from asktoact.grounding.models.tfidf import (
+    TfidfConfig,
+    _vectorizer,
+    expand_sklearn,
+    load_blocks,
+    tfidf_transform,
+)
 
 WEIGHTS, VOCAB = "weights.safetensors", "vocab.json"
 CONTEXT_FIELDS = ("prev_instruction", "prev_label")
@@ -134,7 +140,7 @@ class TfidfImageClassifier(TextClassifier):
         return sp.csr_matrix(np.hstack([z, 1.0 - mask[:, None]]))
 
     def _features(self, texts: Sequence[str], frames: list[dict], fit: bool = False):
-        blocks = [v.transform(list(texts)) for v in self._text_vecs]
+        blocks = [tfidf_transform(v, texts) for v in self._text_vecs]
         if self._ctx_vecs:
             ctx = [frame_context(f) for f in frames]
             for vec, field in zip(self._ctx_vecs, CONTEXT_FIELDS, strict=True):
