@@ -33,13 +33,13 @@ TEMPLATES = [
 ]
 
 
-def make_rows(n: int, seed: int, prefix: str, shift: int = 0) -> list[dict]:
+def make_rows(n: int, seed: int, prefix: str, shift: int = 0, templates=TEMPLATES) -> list[dict]:
     """Hand-made rows in the schema of grounding/data.py; ``shift`` adds to every amount (a
     validation split whose amounts training never had, as the corpus' has)."""
     rng = random.Random(seed)
     rows = []
     for i in range(n):
-        text, label, amounts = rng.choice(TEMPLATES)
+        text, label, amounts = rng.choice(templates)
         a = rng.choice(amounts) + (shift if amounts != (0,) else 0)
         rows.append(
             {

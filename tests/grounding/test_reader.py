@@ -365,22 +365,14 @@ def test_talk_that_is_no_command_is_told_apart_from_commands(text, kind):
         ("spin around twice", "turn 360 degrees"),
         ("turn left", "turn left"),
         ("go forward a quarter of a meter", "go forward a quarter of a meter"),
-    ],
-)
-def test_spoken_turn_amounts_are_read_as_degrees(text, meant):
-    assert command_text(text) == meant
-
-
-@pytest.mark.parametrize(
-    ("text", "meant"),
-    [
+        # "photograph" said as the verb of a photo request
         ("go over to the crate and photograph it", "go over to the crate and take a picture"),
         ("photograph the room", "take a picture"),
         ("please photograph the barrel", "please take a picture of the barrel"),
         ("send me a photograph", "send me a photograph"),
     ],
 )
-def test_photograph_said_as_a_verb_is_a_photo_request(text, meant):
+def test_spoken_turn_amounts_and_photo_verbs_are_read_as_the_grammar_says_them(text, meant):
     assert command_text(text) == meant
 
 
