@@ -328,8 +328,12 @@ def command_text(instruction: str) -> str:
     :func:`~asktoact.grounding.slot_answers.turn_amounts`)."""
     t, corrected = after_correction(prepare(instruction))
     base = t if corrected else instruction
-    turned = photo_verbs(turn_amounts(normalize_text(base)))
-    return turned if turned != normalize_text(base) else base
+    said = normalize_text(base)
+    # typos of number words and of direction or motion words ("turn rigth ninety") corrected,
+    # as the reply reader corrects them; nothing else of prepare's rewriting
+    fixed = re.sub(r"[a-z]+", _fix_word, fix_number_typos(said))
+    turned = photo_verbs(turn_amounts(fixed))
+    return turned if turned != said else base
 
 
 _PHOTO_VERB = r"(^|\band\s+|\bthen\s+|\bplease\s+|,\s*)(?:photograph|film|shoot)"

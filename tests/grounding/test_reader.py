@@ -370,6 +370,9 @@ def test_talk_that_is_no_command_is_told_apart_from_commands(text, kind):
         ("photograph the room", "take a picture"),
         ("please photograph the barrel", "please take a picture of the barrel"),
         ("send me a photograph", "send me a photograph"),
+        # typos of directions and motion words, as in replies
+        ("turn rigth ninety degrees", "turn right ninety degrees"),
+        ("Turn Left", "Turn Left"),
     ],
 )
 def test_spoken_turn_amounts_and_photo_verbs_are_read_as_the_grammar_says_them(text, meant):
