@@ -22,15 +22,25 @@ so that for an exchangeable test command E[L(lambda_hat)] <= alpha: the rate of 
 a question and ending up somewhere else than the person meant is at most ``alpha``. What a
 question costs is the other side: the smaller alpha, the more questions. A question asks about
 one representative per outcome (policy/gain.py's best split, or the live loop's choice).
+
+CRC's bound holds in expectation over the calibration draw: one fixed validation split can give
+a lambda whose test loss is above alpha (measured here: 0.118 at alpha 0.1 on the paper split,
+whose test is harder than its validation). :class:`ExecutionPricedRCPSPolicy`
+(``execution-priced-rcps``) is the high-probability variant (risk-controlling prediction sets,
+Bates et al. 2021, with Learn then Test's fixed-sequence search, Angelopoulos et al. 2021): the
+largest lambda whose Hoeffding-Bentkus p-value for "the risk exceeds alpha" is below delta at
+it and at every smaller lambda, so that P(E[L(lambda_hat)] <= alpha) >= 1 - delta over the
+calibration draw. It asks more for the same alpha; that is the price of the stronger statement.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import ClassVar
 
 import numpy as np
+from scipy.stats import binom
 
 from asktoact.policy.ask import AskDecision, Outcomes, Prediction, Validation, by_outcome
 from asktoact.policy.calibration import apply_temperature, fit_temperature
@@ -102,9 +112,9 @@ class ExecutionPricedPolicy:
     def fit(self, validation: Validation) -> ExecutionPricedPolicy:
         """Temperature, then lambda_hat by conformal risk control at ``alpha``."""
         t = fit_temperature(validation.probs, validation.gold)
-        scaled = ExecutionPricedPolicy(self.alpha, NEVER_ACT, t, self.k)
+        scaled = replace(self, threshold=NEVER_ACT, temperature=t, fitted={})
         risk, wrong = self.losses(validation, scaled)
-        lam = risk_control(risk, wrong, self.alpha)
+        lam = self.control(risk, wrong)
         acts = risk <= lam
         fitted = {
             "n": len(risk),
@@ -112,7 +122,11 @@ class ExecutionPricedPolicy:
             "ask_rate": float((~acts).mean()),
             "always_act_loss": float(wrong.mean()),
         }
-        return ExecutionPricedPolicy(self.alpha, lam, t, self.k, fitted)
+        return replace(scaled, threshold=lam, fitted=fitted)
+
+    def control(self, risk: np.ndarray, wrong: np.ndarray) -> float:
+        """lambda_hat from the validation rows' risks and losses (CRC at ``alpha``)."""
+        return risk_control(risk, wrong, self.alpha)
 
     def to_dict(self) -> dict:
         """JSON form for ``policy.json``."""
@@ -135,6 +149,77 @@ class ExecutionPricedPolicy:
             int(obj["k"]),
             dict(obj.get("fitted") or {}),
         )
+
+
+@dataclass
+class ExecutionPricedRCPSPolicy(ExecutionPricedPolicy):
+    """:class:`ExecutionPricedPolicy` with lambda from the high-probability bound (module doc):
+    with probability at least ``1 - delta`` over the validation draw, the expected execution
+    loss of acting is at most ``alpha``."""
+
+    delta: float = 0.1  # the chance, over the calibration draw, that the bound fails
+
+    name: ClassVar[str] = "execution-priced-rcps"
+
+    def __post_init__(self):
+        super().__post_init__()
+        if not 0.0 < float(self.delta) < 1.0:
+            raise ValueError(f"delta must lie in (0, 1), got {self.delta}")
+
+    def control(self, risk: np.ndarray, wrong: np.ndarray) -> float:
+        """lambda_hat by the Hoeffding-Bentkus fixed-sequence test at ``alpha``, ``delta``."""
+        return risk_control_hb(risk, wrong, self.alpha, self.delta)
+
+    def to_dict(self) -> dict:
+        """JSON form for ``policy.json``: the base fields and ``delta``."""
+        return {**super().to_dict(), "delta": float(self.delta)}
+
+    @classmethod
+    def from_dict(cls, obj: dict) -> ExecutionPricedRCPSPolicy:
+        """Read the JSON form back."""
+        base = ExecutionPricedPolicy.from_dict(obj)
+        return cls(
+            base.alpha, base.threshold, base.temperature, base.k, base.fitted, float(obj["delta"])
+        )
+
+
+def hb_p_value(loss: float, n: int, alpha: float) -> float:
+    """The Hoeffding-Bentkus p-value of H0: risk > alpha, from the mean ``loss`` of ``n``
+    losses in [0, 1] (Bates et al. 2021, eq. 16; Angelopoulos et al. 2021): the smaller of
+    Hoeffding's exp(-n h(min(loss, alpha), alpha)) and Bentkus' e P(Binom(n, alpha) <= n loss)."""
+    if n <= 0:
+        return 1.0
+    a = min(float(loss), alpha)
+
+    def h(x: float, y: float) -> float:  # the Bernoulli relative entropy, 0 log 0 = 0
+        out = (1 - x) * np.log((1 - x) / (1 - y))
+        return out + (x * np.log(x / y) if x > 0 else 0.0)
+
+    hoeffding = float(np.exp(-n * h(a, alpha)))
+    bentkus = float(np.e * binom.cdf(np.ceil(n * float(loss)), n, alpha))
+    return min(hoeffding, bentkus, 1.0)
+
+
+def risk_control_hb(risk: np.ndarray, wrong: np.ndarray, alpha: float, delta: float) -> float:
+    """The largest lambda (searched over the rows' own risks, smallest first) such that the
+    Hoeffding-Bentkus p-value of "the loss of acting when risk <= lambda exceeds alpha" is below
+    ``delta`` at it and at every smaller candidate (fixed-sequence testing: the loss grows with
+    lambda, so one failure ends the search); NEVER_ACT when the first already fails."""
+    r = np.asarray(risk, dtype=np.float64)
+    w = np.asarray(wrong, bool)
+    n = len(r)
+    if n == 0:
+        return NEVER_ACT
+    values = np.unique(r)
+    order = np.argsort(r, kind="stable")
+    wrong_sorted = np.cumsum(w[order])
+    upto = np.searchsorted(r[order], values, side="right")
+    lam = NEVER_ACT
+    for value, count in zip(values, wrong_sorted[upto - 1], strict=True):
+        if hb_p_value(count / n, n, alpha) >= delta:
+            break
+        lam = float(value)
+    return lam
 
 
 def acted_right(label: str, gold: str, outcomes: Outcomes | None) -> bool:

@@ -4,19 +4,20 @@ One explicit dict, name -> class; every class has the :class:`~asktoact.policy.a
 interface (``fit(validation)``, ``decide(prediction)``, ``to_dict`` / ``from_dict``). The
 commands read their ``--policy`` choices and help from here (:func:`policy_help`).
 
-=======================  ==============================================================  ======
-name                     asks when                                                       module
-=======================  ==============================================================  ======
-``threshold``            the raw-softmax margin p1 - p2 is below tau (the paper's)        ask
-``learned``              1 - P(asking helps | margin, entropy, length) is below tau       ask
-``calibrated``           the temperature-scaled margin is below tau                       calibration
-``conformal-lac``        the LAC conformal set at alpha holds more than one outcome       set_policies
-``conformal-aps``        the APS conformal set at alpha holds more than one outcome       set_policies
-``conformal-mondrian``    the frequency-cluster (Mondrian) LAC set, kept askable, does     set_policies
-``conformal-clustered``  clustered conformal (Ding et al. 2023) LAC set, kept askable     set_policies
-``expected-gain``        the best slot question's expected gain exceeds its threshold     gain
-``execution-priced``     the risk of a wrong physical outcome exceeds lambda (CRC)        priced
-=======================  ==============================================================  ======
+=========================  ==============================================================  ============
+name                       asks when                                                       module
+=========================  ==============================================================  ============
+``threshold``              the raw-softmax margin p1 - p2 is below tau (the paper's)       ask
+``learned``                1 - P(asking helps | margin, entropy, length) is below tau      ask
+``calibrated``             the temperature-scaled margin is below tau                      calibration
+``conformal-lac``          the LAC conformal set at alpha holds more than one outcome      set_policies
+``conformal-aps``          the APS conformal set at alpha holds more than one outcome      set_policies
+``conformal-mondrian``     the frequency-cluster (Mondrian) LAC set, kept askable          set_policies
+``conformal-clustered``    clustered conformal (Ding et al. 2023) LAC set, kept askable    set_policies
+``expected-gain``          the best slot question's expected gain exceeds its threshold    gain
+``execution-priced``       the risk of a wrong physical outcome exceeds lambda (CRC)       priced
+``execution-priced-rcps``  the same, lambda from a 1 - delta bound (RCPS, LTT)             priced
+=========================  ==============================================================  ============
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from asktoact.errors import ArtifactError
 from asktoact.policy.ask import AskPolicy, LearnedPolicy, ThresholdPolicy
 from asktoact.policy.calibration import CalibratedPolicy
 from asktoact.policy.gain import ExpectedGainPolicy
-from asktoact.policy.priced import ExecutionPricedPolicy
+from asktoact.policy.priced import ExecutionPricedPolicy, ExecutionPricedRCPSPolicy
 from asktoact.policy.set_policies import APSPolicy, ClusteredPolicy, LACPolicy, MondrianPolicy
 
 ASK_POLICIES: dict[str, type[AskPolicy]] = {
@@ -40,10 +41,11 @@ ASK_POLICIES: dict[str, type[AskPolicy]] = {
         ClusteredPolicy,
         ExpectedGainPolicy,
         ExecutionPricedPolicy,
+        ExecutionPricedRCPSPolicy,
     )
 }
 """Every ask policy by name."""
-NEEDS_OUTCOMES = ("execution-priced",)
+NEEDS_OUTCOMES = ("execution-priced", "execution-priced-rcps")
 """Policies that need the candidates' outcomes (command-time poses and the simulator)."""
 
 

@@ -178,7 +178,9 @@ def registry_report(
                 list(test.groups),
                 seed=seed,
             )
-            entry["risk_resplits"] = risk_resplits(dist, outcomes, alpha, seed=seed)
+            entry["risk_resplits"] = risk_resplits(
+                dist, outcomes, alpha, seed=seed, policy=make_policy(name)
+            )
         result["policies"][name] = entry
     result["paired"] = paired_differences(result, list(test.groups), seed=seed)
     out = Path(out_dir)
@@ -309,14 +311,18 @@ def registry_tables(result: dict) -> list[str]:
     return lines
 
 
-def risk_resplits(dist, outcomes: dict, alpha: float, *, reps: int = 50, seed: int = 42) -> dict:
+def risk_resplits(
+    dist, outcomes: dict, alpha: float, *, reps: int = 50, seed: int = 42, policy=None
+) -> dict:
     """The risk-control guarantee as stated (exchangeable calibration and test rows): the
     validation and test rows pooled, split at random into two halves by file_name group
     ``reps`` times; the execution-priced policy fitted on one half, its execution loss of acting
-    measured on the other. Returns the mean loss with its standard error, the share of splits
+    measured on the other (``policy``: an unfitted execution-priced policy of either kind,
+    default CRC's). Returns the mean loss with its standard error, the share of splits
     at or under the level, and the mean ask rate."""
     from asktoact.policy.priced import ExecutionPricedPolicy
 
+    base = policy if policy is not None else ExecutionPricedPolicy()
     val, test = dist.splits["validation"], dist.splits["test"]
     probs = np.concatenate([val.probs, test.probs])
     golds = np.concatenate([val.golds, test.golds])
@@ -337,10 +343,10 @@ def risk_resplits(dist, outcomes: dict, alpha: float, *, reps: int = 50, seed: i
             np.zeros(int(cal.sum())),
             outcomes=[o for o, c in zip(outs, cal, strict=True) if c],
         )
-        policy = ExecutionPricedPolicy(alpha=alpha).fit(v)
+        fitted = replace(base, alpha=alpha).fit(v)
         held = ~cal
         r = measured_risk(
-            policy,
+            fitted,
             probs[held],
             dist.classes,
             list(golds[held]),

@@ -18,7 +18,14 @@ from asktoact.policy.ask import AskPolicy, Outcomes, Prediction, Validation
 from asktoact.policy.calibration import apply_temperature as scaled
 from asktoact.policy.conformal import ConformalSets
 from asktoact.policy.oracle import oracle_answer
-from asktoact.policy.priced import ExecutionPricedPolicy, acted_right, risk_control
+from asktoact.policy.priced import (
+    ExecutionPricedPolicy,
+    ExecutionPricedRCPSPolicy,
+    acted_right,
+    hb_p_value,
+    risk_control,
+    risk_control_hb,
+)
 from asktoact.policy.registry import ASK_POLICIES, make_policy, policy_from_dict
 from asktoact.policy.set_policies import LACPolicy, MondrianPolicy, coverage
 
@@ -265,3 +272,62 @@ def test_the_risk_controlled_loss_is_the_loss_of_the_decisions_made():
         made.append(not d.ask and not acted_right(classes[d.act], g, o))
     assert policy.fitted["loss"] == pytest.approx(np.mean(made))
     assert n / (n + 1) * np.mean(made) + 1 / (n + 1) <= 0.1  # the CRC bound, on what it does
+
+
+def test_the_hoeffding_bentkus_p_value_is_a_valid_p_value_for_a_risk_above_alpha():
+    # under H0 (true risk exactly alpha, the hardest case) P(p <= delta) <= delta; the bound is
+    # conservative, so the rejection rate must not exceed delta (binomial noise allowed)
+    rng = np.random.default_rng(11)
+    n, alpha, delta = 400, 0.1, 0.1
+    p = [hb_p_value(rng.binomial(n, alpha) / n, n, alpha) for _ in range(4000)]
+    assert np.mean(np.asarray(p) <= delta) <= delta + 3 * np.sqrt(delta * (1 - delta) / 4000)
+    # far below alpha it rejects; at or above alpha it never does
+    assert hb_p_value(0.02, n, alpha) < 1e-3
+    assert hb_p_value(0.1, n, alpha) > delta
+    assert hb_p_value(0.3, n, alpha) == pytest.approx(1.0)  # Hoeffding's term is 1 above alpha
+    assert hb_p_value(0.0, 0, alpha) == 1.0
+
+
+def test_the_high_probability_bound_holds_per_calibration_draw_not_only_on_average():
+    # CRC bounds E[loss] over calibration draws; RCPS bounds P(risk(lambda_hat) > alpha) by
+    # delta. With a calibrated risk the true loss of acting when risk <= lam is known in closed
+    # form: P(risk <= lam and wrong) = integral_0^lam r dr = lam^2 / 2 (risk ~ U(0, 1))
+    rng = np.random.default_rng(4)
+    alpha, delta, n = 0.1, 0.1, 500
+    above_hb, above_crc, asks_hb, asks_crc = 0, 0, [], []
+    for _ in range(300):
+        risk = rng.uniform(0, 1, n)
+        wrong = rng.random(n) < risk
+        lam_hb = risk_control_hb(risk, wrong, alpha, delta)
+        lam_crc = risk_control(risk, wrong, alpha)
+        above_hb += max(lam_hb, 0.0) ** 2 / 2 > alpha
+        above_crc += max(lam_crc, 0.0) ** 2 / 2 > alpha
+        asks_hb.append(1 - max(lam_hb, 0.0))
+        asks_crc.append(1 - max(lam_crc, 0.0))
+    assert above_hb / 300 <= delta  # the 1 - delta statement
+    assert above_crc / 300 > delta  # CRC alone overshoots on a good share of draws
+    assert np.mean(asks_hb) > np.mean(asks_crc)  # the price: more questions
+    assert risk_control_hb(np.array([0.5]), np.array([True]), alpha, delta) == -1.0
+
+
+def test_the_rcps_policy_fits_more_cautiously_and_round_trips():
+    rng = np.random.default_rng(5)
+    classes = tuple(f"move forward {i} feet" for i in range(1, 13))
+    n = 600
+    probs = np.array([rng.dirichlet(np.full(12, 0.3)) for _ in range(n)])
+    golds = [classes[rng.choice(12, p=p)] for p in probs]
+    outs = []
+    for i in range(n):
+        labels = tuple(classes[j] for j in np.argsort(-probs[i], kind="stable")[:5])
+        group = tuple(range(5))
+        gold = labels.index(golds[i]) if golds[i] in labels else -1
+        outs.append(Outcomes(labels, group, gold))
+    v = Validation(probs, classes, golds, [""] * n, np.zeros(n), np.zeros(n), outcomes=outs)
+    crc = ExecutionPricedPolicy(alpha=0.1).fit(v)
+    hb = ExecutionPricedRCPSPolicy(alpha=0.1, delta=0.1).fit(v)
+    assert hb.threshold <= crc.threshold and hb.fitted["ask_rate"] >= crc.fitted["ask_rate"]
+    assert hb.fitted["loss"] <= crc.fitted["loss"] <= 0.1
+    back = policy_from_dict(json.loads(json.dumps(hb.to_dict())))
+    assert isinstance(back, ExecutionPricedRCPSPolicy) and back == hb
+    with pytest.raises(ValueError, match="delta"):
+        ExecutionPricedRCPSPolicy(delta=1.5)
