@@ -286,7 +286,7 @@ def registry_tables(result: dict) -> list[str]:
     if risks:
         lines += [
             "",
-            "## Execution loss of acting (conformal risk control)",
+            "## Execution loss of acting (risk control: CRC, or RCPS with its delta)",
             "",
             "| policy | level alpha | measured loss [95% CI] | ask rate | always-act loss |",
             "|---|---|---|---|---|",
