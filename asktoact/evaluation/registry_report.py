@@ -260,17 +260,18 @@ def registry_tables(result: dict) -> list[str]:
         ]
         for name, d in paired.items():
             lines.append(f"| {name} | {_iv(d['exec'])} | {_iv(d['asked'])} |")
-    lines += [
-        "",
-        "## Conformal coverage (alpha = miscoverage; an unseen gold is a miss on all rows)",
-        "",
-        "| policy | sets | 1 - alpha | in-vocab | all rows | rare | medium | frequent | "
-        "mean size | rare-row size | singleton | ask rate |",
-        "|---" * 12 + "|",
-    ]
-    for name, e in result["policies"].items():
-        c = e.get("coverage")
-        for kind in ("set", "asked") if c else ():
+    covered = [(n, e["coverage"]) for n, e in result["policies"].items() if e.get("coverage")]
+    if covered:
+        lines += [
+            "",
+            "## Conformal coverage (alpha = miscoverage; an unseen gold is a miss on all rows)",
+            "",
+            "| policy | sets | 1 - alpha | in-vocab | all rows | rare | medium | frequent | "
+            "mean size | rare-row size | singleton | ask rate |",
+            "|---" * 12 + "|",
+        ]
+    for name, c in covered:
+        for kind in ("set", "asked"):
             if kind not in c:
                 continue
             r = c[kind]
