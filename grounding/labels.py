@@ -241,13 +241,25 @@ def parse_clause(clause: str) -> Action:
 
 # ---------------------------------------------------------------- whole labels
 
+MOTION_SYNONYMS = {
+    "roll": "move", "inch": "move", "creep": "move", "crawl": "move", "shuffle": "move",
+    "slide": "move", "edge": "move", "wheel": "move", "scoot": "move", "nudge": "move",
+    "step": "move", "shift": "move", "ease": "move", "glide": "move", "scooch": "move",
+    "scootch": "move", "budge": "move", "advance": "move forward", "reverse": "move back", "swivel": "turn",
+    "twist": "turn", "swing": "turn", "veer": "turn",
+}  # fmt: skip
+"""Motion verbs the grammar has no rule for, and the grammar verb each means ("roll forward a
+bit" is "move forward a bit", "swivel left" is "turn left", "reverse 2 feet" is "move back 2
+feet"); read as that verb (without its way when one is said) when a way or an amount follows (:func:`asktoact.grounding.reader.command_text`)."""
 ACTION_VERBS = (
     "turn", "rotate", "spin", "pivot", "face", "move", "go", "drive", "head", "back", "walk",
-    "enter", "proceed", "travel", "navigate", "continue", "advance", "reverse", "scoot",
-    "nudge", "take", "send", "snap", "capture", "grab", "shoot",
+    "enter", "proceed", "travel", "navigate", "continue", "take", "send", "snap", "capture",
+    "grab", "shoot",
+    *MOTION_SYNONYMS,
 )  # fmt: skip
-"""Verbs a person starts an action with (the grammar's own and the ones people say for them):
-a clause starts at "and <verb>", and the reject option counts them as known words."""
+"""Verbs a person starts an action with (the grammar's own and the ones people say for them,
+:data:`MOTION_SYNONYMS` included): a clause starts at "and <verb>", the reject option counts them
+as known words, and the reply reader's command test (a reply that starts with one) reads them."""
 _SPLIT = re.compile(
     r"\s*,(?!\d{3}(?!\d))\s*|\s+(?:and\s+)?then\s+|\s+and\s+(?=(?:image|photo|"
     + "|".join(ACTION_VERBS)

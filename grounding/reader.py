@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from asktoact.grounding.labels import (
     ACTION_VERBS,
     COMPASS,
+    MOTION_SYNONYMS,
     normalize_text,
     parse_label,
     split_clauses,
@@ -108,11 +109,15 @@ _VAGUE = re.compile(
     r"|slightly|somewhat)\b"
 )
 _RANGE = re.compile(rf"\b({NUMBER_WORD_PATTERN})\s*(?:\bor\b|\bto\b|-)\s*({NUMBER_WORD_PATTERN})\b")
+_START_VERBS = (*ACTION_VERBS, "keep", "come", "get")
+"""The verbs a reply that is a command of its own starts with: the label grammar's
+:data:`~asktoact.grounding.labels.ACTION_VERBS` (its motion synonyms included), and a few
+more."""
 _VERB_START = re.compile(
     r"^(?:(?:robot|okay|ok|uh+|um+|so|and|then|now|maybe|well|like|i think|i want you to)[\s,]+)*"
-    r"(?:please\s+|just\s+|can\s+you\s+|could\s+you\s+|will\s+you\s+)?(?:turn|rotate|spin|move"
-    r"|go|drive|head|back(?:\s+(?:up|away|off))?|face|take|send|navigate|proceed|walk|travel|enter|continue|keep"
-    r"|come|get|pivot)\b"
+    r"(?:please\s+|just\s+|can\s+you\s+|could\s+you\s+|will\s+you\s+)?(?:"
+    + "|".join(_START_VERBS)
+    + r")\b"
 )
 _KIND_SLOTS = {"turn": {"direction", "angle"}, "move": {"direction", "distance"},
                "face": {"direction", "target"}, "goto": {"traversal", "target"}, "photo": {"image"}}  # fmt: skip
@@ -332,8 +337,67 @@ def command_text(instruction: str) -> str:
     # typos of number words and of direction or motion words ("turn rigth ninety") corrected,
     # as the reply reader corrects them; nothing else of prepare's rewriting
     fixed = re.sub(r"[a-z]+", _fix_word, fix_number_typos(said))
-    turned = photo_verbs(turn_amounts(fixed))
+    turned = photo_verbs(turn_amounts(round_words(small_amounts(motion_verbs(fixed)))))
     return turned if turned != said else base
+
+
+_SYNONYM = re.compile(
+    r"(?<!\ba )(?<!\bthe )(?<!\bone )\b(" + "|".join(MOTION_SYNONYMS) + r")(?:s|ed|ing)?\b"
+    r"(?:\s+(?:yourself|it|(?:your|its)\s+way|on|along|over))*"
+    r"(?=\s+(?:(?:slowly|gently|carefully|just|a\s+bit|a\s+little)\s+)*"
+    r"(?:forwards?|ahead|straight|back(?:wards?)?|left|right|up|away|to\s+the|clockwise"
+    r"|counter|anti|a\s+(?:bit|little|tad|touch|smidge|hair|few)|slightly|\d|"
+    + NUMBER_WORD_PATTERN
+    + r"))"
+)
+_SMALL = re.compile(
+    r"\ba\s+(?:(?:wee|tiny|teeny(?:\s+tiny)?|little|small|very\s+small)\s+)?"
+    r"(?:hair(?:'?s\s+(?:breadth|width))?|smidge(?:on|n)?|skosh|notch|whisker|fraction|tad"
+    r"|touch|jot|pinch|nudge)\b(?:\s+(?:more|further|farther))?"
+    r"|\ba\s+(?:wee|tiny|teeny(?:\s+tiny)?|itsy\s+bitsy|teensy)\s+(?:bit|amount)\b"
+    r"|\bju+st\s+barely\b|\bever\s+so\s+slightly\b|\bmarginally\b"
+)
+
+
+_NOT_AFTER = frozenset("a an the one of in into more few your my this that each every".split())
+
+
+def motion_verbs(t: str) -> str:
+    """A motion verb the grammar has no rule for, said with a way or an amount, as the grammar's
+    verb (:data:`~asktoact.grounding.labels.MOTION_SYNONYMS`): "roll forward a bit" -> "move
+    forward a bit", "scoot back a little" -> "move back a little", "swivel left" -> "turn
+    left" ("take a step forward", a noun, is left alone)."""
+
+    def verb(m: re.Match) -> str:
+        before = t[: m.start()].split()
+        if before and (before[-1] in _NOT_AFTER or _NUMBER_RUN.fullmatch(before[-1])):
+            return m.group(0)  # "three steps back", "move in reverse": a noun, not the verb
+        said = MOTION_SYNONYMS[m.group(1)]
+        if re.match(r"[^,]*?\bdeg(?:ree)?s?\b", t[m.end() :]):
+            said = "turn"  # "shift twenty degrees to the left": a turn
+        way = re.match(
+            r"\s+(?:forwards?|ahead|straight|back(?:wards?)?|left|right)\b", t[m.end() :]
+        )
+        return said.split()[0] if way else said  # "reverse back": the way said once
+
+    return _SYNONYM.sub(verb, t)
+
+
+def small_amounts(t: str) -> str:
+    """A small amount said without a value in any of its many words, as the one the grammar's
+    readers know: "turn a hair", "a smidge to the left", "a wee bit", "a tad" -> "a little" (an
+    amount still to ask, never a value)."""
+    return _SMALL.sub("a little", t)
+
+
+_ROUND = re.compile(
+    rf"\b(turn|spin|rotate|pivot|swing)\s+round\b(?!\s+(?:\d|{NUMBER_WORD_PATTERN}))"
+)
+
+
+def round_words(t: str) -> str:
+    """ "Round" said for "around" after a turn ("turn round" -> "turn around")."""
+    return _ROUND.sub(r"\1 around", t)
 
 
 _PHOTO_VERB = r"(^|\band\s+|\bthen\s+|\bplease\s+|,\s*)(?:photograph|film|shoot)"
@@ -381,7 +445,9 @@ def _range(t: str, slot: str) -> tuple[str, ...]:
 
 
 _LEAD_NO = re.compile(
-    r"^(?:no|nope|nah)\b[\s,]+(?=(?:please\s+|just\s+)?(?:turn|rotate|spin|move|go|drive|head|back|face|take|send)\b)"
+    r"^(?:no|nope|nah|wait|hold\s+on|oh|instead)\b[\s,]+(?=(?:please\s+|just\s+)?(?:"
+    + "|".join(ACTION_VERBS)
+    + r")\b)"
 )
 _INSTEAD = re.compile(r"[\s,]+instead$")
 

@@ -103,14 +103,32 @@ def spoken_amounts(t: str) -> str:
 
 
 _TURN_VERB = r"(?:turn|rotate|spin|pivot)"
+_FULLY = r"(?:completely|fully|entirely|all\s+the\s+way|the\s+whole\s+way|full)"
 _TURN_PHRASES = (  # after spoken_amounts: "0.25 turn" -> "90 degrees"
     (re.compile(rf"\b(?:all the way (?:a)?round|{_TURN_VERB}\s+(?:a)?round)\s+twice\b"), "360"),
+    # a full rotation said as going round: "spin all the way around", "turn around completely",
+    # "spin around once fully", "go around in a circle", "spin in a full circle" ("turn around"
+    # alone stays a half turn)
+    (
+        re.compile(
+            rf"\b(?:{_FULLY}\s+(?:a)?round(?:\s+(?:once|one\s+time))?(?:\s+{_FULLY})?"
+            rf"|(?:a)?round\s+(?:once\s+|one\s+time\s+)?{_FULLY}"
+            r"|(?:(?:a)?round\s+)?in\s+(?:an?\s+)?(?:(?:full|whole|complete)\s+)?circle)\b"
+        ),
+        "360",
+    ),
     (
         re.compile(r"\b(?:an?\s+)?(?:full|whole|complete)\s+(?:turn|circle|rotation|spin|360)\b"),
         "360",
     ),
     (re.compile(r"\b(?:an?\s+)?half\s+(?:turn|circle|rotation|spin)\b"), "180"),
 )
+
+_BARE_FULL = re.compile(
+    rf"\b({_TURN_VERB}|do|make|pull|perform|take)((?:\s+(?:left|right))?)\s+(?:an?\s+)?(?:360|three\s+sixty|three\s+hundred\s+(?:and\s+)?sixty)\b"
+    r"(?!\s*(?:degrees?|deg|°|feet|foot|ft|inch(?:es)?|meters?|metres?|m|cm|yards?)\b)"
+)
+"""A full turn said by its number alone: "do a 360", "turn 360", "pull a three sixty"."""
 
 
 def turn_amounts(text: str) -> str:
@@ -119,7 +137,8 @@ def turn_amounts(text: str) -> str:
     -> "turn 180 degrees", "make three quarters of a turn right" -> "turn 270 degrees right",
     "spin around twice" -> "turn 360 degrees"; text without one is returned unchanged."""
     t = spoken_amounts(text)
-    changed = False
+    t, n = _BARE_FULL.subn(r"\1\2 360 degrees", t)
+    changed = bool(n)
     for pattern, degrees in _TURN_PHRASES:
         t, n = pattern.subn(f"{degrees} degrees", t)
         changed |= bool(n)
@@ -132,7 +151,7 @@ def turn_amounts(text: str) -> str:
     if not (changed or n):
         return text
     t = re.sub(
-        rf"\b(?:{_TURN_VERB}|do|make|take|perform|give\s+me)\s+(?:an?\s+)?(?=\d[\d.]*\s+degrees\b)",
+        rf"\b(?:{_TURN_VERB}|do|make|take|perform|give\s+me|go|pull)\s+(?:an?\s+)?(?=\d[\d.]*\s+degrees\b)",
         "turn ",
         t,
     )

@@ -25,13 +25,14 @@ Adding a mechanism is one class with the :class:`Mechanism` interface and one en
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from asktoact.grounding.labels import append_clarification
+from asktoact.grounding.labels import actions_of, append_clarification, normalize_text
 from asktoact.grounding.replies import stated_place, stated_slots
 from asktoact.policy import signals
 from asktoact.policy.fill import constrain, fill_resolve, question_avoiding
@@ -106,6 +107,47 @@ class Mechanism(Protocol):
         for a text; ``command``: a command of its own the reply held, for mechanisms that
         ground it again)."""
         ...
+
+
+PHOTO_WORDS = re.compile(
+    r"\b(?:photo\w*|pictures?|pics?|images?|snap\w*|shots?|capture|film|camera|shoot|selfie)\b"
+)
+"""Words of a command that speaks of a picture (the photo part is asked only then)."""
+
+
+def merge_full_turns(
+    probs: np.ndarray, classes: Sequence[str], k: int
+) -> tuple[list[str], np.ndarray]:
+    """The distribution with every full turn of its ``2k`` leading labels written without its
+    way ("turn left 360 degrees" -> "turn 360 degrees", the corpus's label of an undirected full
+    rotation), labels that become the same merged (probabilities summed), most probable
+    first; the rest untouched."""
+    p = np.asarray(probs, dtype=np.float64).reshape(-1)
+    order = np.argsort(-p, kind="stable")[: max(2 * k, 2)]
+    merged: dict[str, float] = {}
+    for i in order:
+        label = str(classes[i])
+        acts = actions_of(label)
+        full = [
+            replace(a, direction=None)
+            if a.kind == "turn" and a.degrees and a.degrees % 360 == 0
+            else a
+            for a in acts
+        ]
+        new = ", ".join(a.canonical() for a in full) if full != list(acts) else label
+        merged[new] = merged.get(new, 0.0) + float(p[i])
+    head = {int(i) for i in order}
+    tail = []
+    for i, label in enumerate(classes):
+        if i in head:
+            continue
+        if label in merged:
+            merged[label] += float(p[i])
+        else:
+            tail.append(i)
+    ranked = sorted(merged.items(), key=lambda kv: -kv[1])
+    labels = [lab for lab, _ in ranked] + [str(classes[i]) for i in tail]
+    return labels, np.concatenate([[q for _, q in ranked], p[tail]])
 
 
 def rerun_text(instruction: str, slot: str, value: str | None) -> str | None:
@@ -200,6 +242,18 @@ class PartsMechanism(FillMechanism):
 
     name = "parts"
     reruns = False  # the model reads a reply again only when it is a command of its own
+
+    def prepare(self, probs, classes, instruction, *, places=None, k):
+        """As ``fill``'s, and two parts the command settles by what it does not say: a full
+        turn's way, when it says none (the two ways end alike: "turn 360" is ``turn 360
+        degrees``, whatever side the candidates turn), and the photo, when it speaks of no
+        picture (stated ``no``: never asked)."""
+        classes, probs, stated = super().prepare(probs, classes, instruction, places=places, k=k)
+        if "direction" not in stated:
+            classes, probs = merge_full_turns(probs, classes, k)
+        if not PHOTO_WORDS.search(normalize_text(instruction)):
+            stated = {**stated, "image": "no"}
+        return classes, probs, stated
 
     def question(self, typer, probs, classes, top_labels, stated, *, no_value=False):
         """The part question worth most (a place as a closed choice under the paper protocol);

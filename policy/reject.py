@@ -40,14 +40,22 @@ top-1 signal (a small training set, like the embedded one, knows few words)."""
 _GRID_TOP1 = tuple(np.round(np.arange(0.0, 0.5001, 0.01), 2))
 
 
+_KNOWN_SYNONYMS = frozenset({"advance", "reverse", "scoot", "nudge"})
+"""The motion synonyms the reject option knew as words before they were read as motions."""
+
+
 def _grammar_words() -> frozenset:
-    from asktoact.grounding.labels import ACTION_VERBS, COMPASS
+    from asktoact.grounding.labels import ACTION_VERBS, COMPASS, MOTION_SYNONYMS
     from asktoact.grounding.numbers import TENS_WORDS, UNITS_WORDS
     from asktoact.grounding.slot_answers import DIRECTION_WORDS, LENGTH_UNITS
 
+    # a motion synonym said as a motion reaches the reject option as its grammar verb
+    # ("roll forward" is read "move forward", grounding.reader.command_text); left as it is
+    # ("roll over"), it is no known word
+    verbs = [v for v in ACTION_VERBS if v not in MOTION_SYNONYMS or v in _KNOWN_SYNONYMS]
     return frozenset(
         {
-            *ACTION_VERBS,
+            *verbs,
             *DIRECTION_WORDS,
             *LENGTH_UNITS,
             *COMPASS,
