@@ -337,7 +337,7 @@ def command_text(instruction: str) -> str:
     # typos of number words and of direction or motion words ("turn rigth ninety") corrected,
     # as the reply reader corrects them; nothing else of prepare's rewriting
     fixed = re.sub(r"[a-z]+", _fix_word, fix_number_typos(said))
-    turned = photo_verbs(turn_amounts(round_words(small_amounts(motion_verbs(fixed)))))
+    turned = photo_verbs(turn_amounts(round_words(motion_verbs(small_amounts(fixed)))))
     return turned if turned != said else base
 
 
