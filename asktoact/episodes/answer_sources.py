@@ -48,12 +48,23 @@ class ScriptedAnswers:
 
     name = "scripted"
 
+    def __init__(self):
+        self._asked: tuple[EpisodeSpec | None, int] = (None, 0)  # (episode, times asked in it)
+
     def answer(self, question, spec: EpisodeSpec) -> Answer:
         """The scripted text for the asked slot (or the one text), parsed into a slot value; a
-        choice between labels is answered with the text for a slot the options differ in."""
-        text = spec.answer.get(question.slot) if isinstance(spec.answer, dict) else spec.answer
-        if text is None and isinstance(spec.answer, dict) and question.slot == LABEL_SLOT:
-            text = next((spec.answer[s] for s in choice_slots(question) if s in spec.answer), None)
+        choice between labels is answered with the text for a slot the options differ in. A
+        list of texts answers each time the question is asked in the episode in turn (no answer
+        once they run out)."""
+        given = spec.answer
+        if isinstance(given, list | tuple):
+            last, n = self._asked
+            n = n + 1 if last is spec else 0
+            self._asked = (spec, n)
+            given = given[n] if n < len(given) else None
+        text = given.get(question.slot) if isinstance(given, dict) else given
+        if text is None and isinstance(given, dict) and question.slot == LABEL_SLOT:
+            text = next((given[s] for s in choice_slots(question) if s in given), None)
         return read_person_answer(question, text)
 
 

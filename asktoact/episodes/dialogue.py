@@ -59,7 +59,7 @@ def said_before_acting(question, answer: Answer, final: str, stated: dict | None
     doing = voice.doing(final)
     if answer.text is None or not answer.text.strip():
         return f"I got no answer, so I'll {doing}."
-    if answer.value is None and not answer.slots:
+    if answer.value is None and not answer.slots and not has_answer(answer):
         why = f" ({answer.problem})" if answer.problem else ""
         return f"I couldn't use {voice.quote(answer.text)}{why}, so I'll {doing}."
     given = {**(stated or {}), **{s: v for s, v in answer.slots.items() if v}}
@@ -83,7 +83,10 @@ def has_answer(answer: Answer) -> bool:
     """Whether a reply gives the robot something to act on or to stop on. No reply (end of
     input, a timeout), a blank one or one it cannot read is not an answer: the robot asked
     because it was unsure, so it does not move on its guess (the episode is ``unanswered``)."""
-    return answer.cancel or answer.value is not None or bool(answer.slots)
+    # a reply that is a whole command of its own ("actually, go to the kitchen") replaces the
+    # pending one, though it names no slot value of it
+    command = getattr(answer, "status", None) == "command" and bool(getattr(answer, "command", ""))
+    return answer.cancel or answer.value is not None or bool(answer.slots) or command
 
 
 def said_without_answer(answer: Answer) -> str:
@@ -167,23 +170,24 @@ def unknown_place(instruction: str, top1: str, env) -> str | None:
     from asktoact.sim.navigation import place_graph
 
     actions = parse_label(instruction).actions
-    if not actions or actions[0].kind != "goto" or not actions[0].target:
+    if not actions or not _thing_of(actions[0]):  # a goto, or a face towards a thing
         return None
     if any(x.kind in ("unparsed", "cancel") for x in actions):
         return None
     a = actions[0]
-    name = place_name(a.target)
+    name = place_name(_thing_of(a))
     words = set(re.findall(r"[a-z]+", name))
     if not words or words & (_NOT_PLACES | set(DIRECTION_WORDS) | set(LENGTH_UNITS)):
         return None  # "go forward some", "go over there", "the room on the left": not a name
     if re.search(r"\d", name):
         return None  # "go to 3 feet ahead": a distance, not a name
-    a = replace(a, target=name)
-    if any(f.kind == "goto" and place_name(f.target or "") == name for f in actions_of(top1)):
+    a = replace(a, **{"target" if a.kind == "goto" else "landmark": name})
+    top = actions_of(top1)
+    if a.kind == "face" and top and top[0].kind == "face":
+        return None  # the model faces a thing it knows by another name ("the sofa": the couch)
+    if any(f.kind == a.kind and place_name(_thing_of(f) or "") == name for f in actions_of(top1)):
         return None
-    if not isinstance(
-        resolve(place_graph(env), parse_target(a.mode, a.target), env.pose), Unresolved
-    ):
+    if not isinstance(resolve(place_graph(env), parse_target(a.mode, name), env.pose), Unresolved):
         return None
     return ", ".join(x.canonical() for x in (a, *actions[1:]))  # the rest is not done either
 
@@ -317,6 +321,34 @@ def _named_reading(instruction: str, env):
     if thing is None or unknown:
         return None
     return ", ".join(x.canonical() for x in (a, *actions[1:])), a, thing, graph
+
+
+def face_target(instruction: str, top1: str, env) -> str | None:
+    """The command's own label when it only faces a thing (and maybe takes a picture) that
+    this world's resolver finds from the robot's pose ("face the door": the nearest doorway),
+    and the top-1 faces another or does something else; else None. Facing names its target:
+    there is no way, amount or photo left to ask about."""
+    from asktoact.grounding.targets import parse_target
+    from asktoact.sim.landmarks import Unresolved, resolve
+    from asktoact.sim.navigation import place_graph
+
+    actions = parse_label(instruction).actions
+    if not actions or actions[0].kind != "face" or not actions[0].landmark:
+        return None
+    if any(x.kind not in ("face", "photo") for x in actions) or len(actions) > 2:
+        return None
+    got = _named_goto(instruction)
+    if got is None:
+        return None
+    a, _ = got
+    label = ", ".join(x.canonical() for x in (a, *actions[1:]))
+    if canonicalize(label) == canonicalize(top1):
+        return None
+    try:
+        where = resolve(place_graph(env), parse_target(None, a.landmark), env.pose)
+    except (AttributeError, TypeError):  # a stand-in env without a place graph
+        return None
+    return None if isinstance(where, Unresolved) else label
 
 
 def named_target(instruction: str, top1: str, env) -> str | None:

@@ -37,6 +37,7 @@ from asktoact.episodes.dialogue import (
     UNANSWERED,
     Answer,
     cannot_reach,
+    face_target,
     has_answer,
     meaningless,
     named_target,
@@ -75,7 +76,8 @@ class EpisodeSpec:
 
     instruction: str
     gold_label: str | None = None  # for the oracle and for scoring
-    answer: str | dict[str, str] | None = None  # scripted reply: one text, or slot -> text
+    # scripted reply: one text, slot -> text, or the texts of each time the question is asked
+    answer: str | dict[str, str] | list[str] | tuple[str, ...] | None = None
     start: str | None = None  # start place or room; None continues from the current pose
     id: str = ""
     heard: dict | None = None  # spoken: what the recogniser heard (asktoact.speech Heard.to_dict)
@@ -269,6 +271,8 @@ class EpisodeRunner:
             and not talk
         ):
             place = named_target(text, decision.top_labels[0], self.env)
+            if place is None:  # "face the door": facing names its thing, nothing is left to ask
+                place = face_target(text, decision.top_labels[0], self.env)
             if place is None and decision.asked:  # said word for word as the top-1 reads
                 place = said_as_read(text, decision.top_labels[0], self.env)
         refused = talk or (
@@ -297,6 +301,10 @@ class EpisodeRunner:
         answer = Answer(None, None)
         if decision.asked and not (refused or place or thing):
             answer = choice_answer(decision.question, self.answers.answer(decision.question, spec))
+            if answer.unusable:  # words it cannot use ("hmm", "what?"): the question once more
+                answer = choice_answer(
+                    decision.question, self.answers.answer(decision.question, spec)
+                )
         t["answer"] = time.perf_counter()
         final, said, status = self._outcome(
             spec, text, decision, answer, refused, frame, place, thing

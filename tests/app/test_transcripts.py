@@ -71,6 +71,11 @@ def test_exchanges_are_many_and_cover_every_class():
         "unstated-turn",
         "compound-one-vague",
         "not-a-command",
+        "full-rotation",
+        "face-named",
+        "vague-motion",
+        "reply-recommand",
+        "reply-reask",
     } <= classes
 
 
