@@ -247,11 +247,15 @@ class PartsMechanism(FillMechanism):
         """As ``fill``'s, and two parts the command settles by what it does not say: a full
         turn's way, when it says none (the two ways end alike: "turn 360" is ``turn 360
         degrees``, whatever side the candidates turn), and the photo, when it speaks of no
-        picture (stated ``no``: never asked)."""
+        picture (stated ``no``: never asked), unless the leading candidate is a picture alone."""
         classes, probs, stated = super().prepare(probs, classes, instruction, places=places, k=k)
         if "direction" not in stated:
             classes, probs = merge_full_turns(probs, classes, k)
-        if not PHOTO_WORDS.search(normalize_text(instruction)):
+        lead = actions_of(str(classes[int(np.argmax(probs))])) if len(classes) else ()
+        photo_only = bool(lead) and all(a.kind == "photo" for a in lead)
+        if not photo_only and not PHOTO_WORDS.search(normalize_text(instruction)):
+            # a picture added to the leading action is not asked about; a leading picture
+            # alone ("send image" for "wait nevermind") still is: it is another action
             stated = {**stated, "image": "no"}
         return classes, probs, stated
 

@@ -54,3 +54,24 @@ def test_full_turns_merge_without_their_way():
     assert labels[0] == "turn 360 degrees" and p[0] == pytest.approx(0.75)
     assert "turn left 90 degrees" in labels and len(labels) == 2
     assert PHOTO_WORDS.search("snap a pic") and not PHOTO_WORDS.search("face the door")
+
+
+@pytest.mark.parametrize(
+    "command, classes, asks_photo",
+    [
+        # a picture added to the leading action, in a command that speaks of none: not asked
+        ("face the door", ["turn to face doorway, send image", "turn to face doorway"], False),
+        # a leading picture alone is another action, so it stays a question
+        ("wait nevermind", ["send image", "cancel command"], True),
+        ("turn a hundred and eight degrees", ["send image", "turn 108 degrees"], True),
+        # the command asks for a picture: the part is the command's, never stated "no"
+        ("face the door and snap a pic", ["turn to face doorway", "send image"], True),
+    ],
+)
+def test_the_photo_part_is_settled_by_a_command_that_speaks_of_no_picture(
+    command, classes, asks_photo
+):
+    from asktoact.policy.mechanisms import PartsMechanism
+
+    _, _, stated = PartsMechanism().prepare(np.array([0.6, 0.4]), classes, command, k=2)
+    assert (stated.get("image") != "no") is asks_photo
