@@ -244,10 +244,13 @@ class EpisodeRunner:
         # talk that is no command ("thanks", "what's two plus two", "where is the kitchen?")
         # moves nothing and is answered as talk, before any place or thing it names is read
         talk = self.reject is not None and not_a_command(text) is not None
-        if self.reject is not None and not decision.asked and not meaningless(text) and not talk:
-            # a way to turn the person did not say is asked, never guessed ("rotate 90")
+        if self.reject is not None and not meaningless(text) and not talk:
+            # a way to turn the person did not say is asked, never guessed ("rotate 90"), and
+            # asked first when the policy would ask another part of the turn ("turn a little":
+            # a set or priced policy's "How far should I turn right?" would turn right unasked)
             turn_q = unstated_turn_question(text, decision.top_labels[0])
-            if turn_q is not None:
+            asked_slot = getattr(decision.question, "slot", None) if decision.asked else None
+            if turn_q is not None and asked_slot != "direction":
                 decision = replace(decision, asked=True, question=turn_q, act=None)
         # a goto to a place the world lacks is said so, not refused as not understood ("go into
         # the garage and take a picture": its unknown word is the place's name)

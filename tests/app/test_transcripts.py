@@ -101,3 +101,24 @@ def test_transcripts_pass_through_the_demo_runner(tmp_path, monkeypatch, capsys)
         for line in failures:
             print("  FAIL " + line)
     assert not failures
+
+
+@pytest.mark.slow
+def test_a_way_never_said_is_asked_first_under_a_priced_policy(tmp_path, monkeypatch):
+    # a set or priced policy asks its own question; when that is another part of a turn whose
+    # way was never said ("How far should I turn right?"), the answer would turn the model's
+    # guessed way unasked, so the way is asked instead (the margin policy's rule, for every one)
+    monkeypatch.setenv("ASKTOACT_CACHE", os.environ.get("ASKTOACT_CACHE", str(tmp_path)))
+    cfg = SessionConfig(size="64x48", policy="execution-priced")
+    runner, _ = open_session(cfg, ScriptedAnswers(), None, log=lambda m: None, person=True)
+    runner.config = RunnerConfig(use_frames=False, record_frames=False)
+    said = [ex["command"] for ex in load_exchanges() if ex.get("ask") == "direction"]
+    said += ["turn a little", "rotate a smidge", "spin a bit", "pivot slightly"]
+    wrong = []
+    for i, command in enumerate(said):
+        record = runner.run(EpisodeSpec(command, answer="left", start=DEMO_START, id=str(i)))
+        slot = (record.question or {}).get("slot") if record.asked else None
+        turns = record.top_labels and record.top_labels[0].startswith("turn")
+        if turns and slot != "direction":
+            wrong.append(f"{command!r}: asked {slot!r} ({record.line()})")
+    assert len(said) >= 8 and not wrong, wrong
