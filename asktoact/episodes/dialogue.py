@@ -158,12 +158,15 @@ def place_name(target: str) -> str:
     return _LEAD.sub("", t).removesuffix(" please").strip()
 
 
-def unknown_place(instruction: str, top1: str, env) -> str | None:
+def unknown_place(instruction: str, top1: str, env, known=None) -> str | None:
     """The command's own label when it starts with a goto to a place this world cannot resolve
     (and the classifier's top-1 goes somewhere else), else None: the episode then ends
     ``unresolved`` with the resolver's reason instead of driving to (or asking about) places
     nobody named. Only the target's own words decide ("drive over to the fridge" names the
-    fridge; "go over there", "the room on the left" name no place)."""
+    fridge; "go over there", "the room on the left" name no place). ``known``: the grounding
+    model's words; a face whose thing the model faces by words it knows ("look toward the
+    sofa": the couch) is the model's, one named by a word it never saw ("face the fridge") is
+    the world's to refuse."""
     from asktoact.grounding.slot_answers import DIRECTION_WORDS, LENGTH_UNITS
     from asktoact.grounding.targets import parse_target
     from asktoact.sim.landmarks import Unresolved, resolve
@@ -183,7 +186,7 @@ def unknown_place(instruction: str, top1: str, env) -> str | None:
         return None  # "go to 3 feet ahead": a distance, not a name
     a = replace(a, **{"target" if a.kind == "goto" else "landmark": name})
     top = actions_of(top1)
-    if a.kind == "face" and top and top[0].kind == "face":
+    if a.kind == "face" and top and top[0].kind == "face" and (known is None or words <= known):
         return None  # the model faces a thing it knows by another name ("the sofa": the couch)
     if any(f.kind == a.kind and place_name(_thing_of(f) or "") == name for f in actions_of(top1)):
         return None

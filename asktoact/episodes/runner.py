@@ -257,7 +257,9 @@ class EpisodeRunner:
         place = (
             None
             if self.reject is None or meaningless(text) or talk
-            else unknown_place(text, decision.top_labels[0], self.env)
+            else unknown_place(
+                text, decision.top_labels[0], self.env, getattr(self.reject, "vocabulary", None)
+            )
         )
         # a thing described as the world has it not ("the red chair"), or named as the world
         # has it where the model's top-1 goes elsewhere ("the chair"): said so, or gone to
@@ -403,7 +405,9 @@ class EpisodeRunner:
         if refused:
             return NO_ACTION, [rejected_words(spec.instruction)], REJECTED
         if thing is not None:  # described as the world has it not: nothing moves
-            return NO_ACTION, [voice.unknown_thing(thing, self.places)], "unresolved"
+            acts = actions_of(text)
+            facing = bool(acts) and acts[0].kind == "face"
+            return NO_ACTION, [voice.unknown_thing(thing, self.places, facing)], "unresolved"
         if place is not None:  # said after it, from the resolver's reason (voice.report)
             return place, [], None
         if decision.asked and answer.cancel:

@@ -94,30 +94,39 @@ def _offer(name: str, pool: Sequence[str], k: int = 3) -> list[str]:
 
 
 def _unknown(
-    reason: str, places: Mapping[str, Sequence[str]] | None, mode: str | None = None
+    reason: str,
+    places: Mapping[str, Sequence[str]] | None,
+    mode: str | None = None,
+    facing: bool = False,
 ) -> tuple[str, str]:
     """("I don't know a room called the dragon room here", "; I can go to the kitchen, ...");
-    a place gone into or through is offered rooms, one gone to objects."""
+    a place gone into or through is offered rooms, one gone to objects; a thing to face
+    (``facing``) is a thing, and things are offered to face ("; I can face the couch, ...")."""
     m = re.search(r"no (.+?) called '([^']+)'", reason or "")
     if m is None:
         return "I don't know where that is", ""
     kind, name = m.group(1), m.group(2)
     kind = "place" if "," in kind or " or " in kind else kind
-    if kind in ("place", "object"):
+    if facing and kind == "place":
+        kind = "thing"
+    if kind in ("place", "object", "thing"):
         kind_of_pool = "room" if mode in ("into", "through") and kind == "place" else "object"
     else:
         kind_of_pool = kind
     pool = _offer(name, (places or {}).get(kind_of_pool) or [])
-    offer = f"; I can go to {join([place_words(p) for p in pool], 'or')}" if pool else ""
+    verb = "face" if facing else "go to"
+    offer = f"; I can {verb} {join([place_words(p) for p in pool], 'or')}" if pool else ""
     article = "an" if kind[0] in "aeiou" else "a"
     return f"I don't know {article} {kind} called {place_words(name)} here", offer
 
 
-def unknown_thing(name: str, places: Mapping[str, Sequence[str]] | None) -> str:
+def unknown_thing(
+    name: str, places: Mapping[str, Sequence[str]] | None, facing: bool = False
+) -> str:
     """What the robot says to a command that describes something the world lacks ("go to the
     red chair" where the chair is no red chair): it does not know it, did not move, and what it
-    can go to instead (things sharing a word with it first)."""
-    unknown, offer = _unknown(f"no object called '{name}'", places)
+    can go to (or, ``facing``, face) instead (things sharing a word with it first)."""
+    unknown, offer = _unknown(f"no object called '{name}'", places, facing=facing)
     return sentence(f"{unknown}, so I didn't move{offer}")
 
 
@@ -160,7 +169,7 @@ def report(
     head = f"I {before}, then " if before else "I "
     reason = str(first.get("reason") or "")
     if first.get("status", status) == "unresolved":
-        unknown, offer = _unknown(reason, places, a.mode)
+        unknown, offer = _unknown(reason, places, a.mode, facing=a.kind == "face")
         if before:
             return sentence(f"I {before}, but {unknown}{offer}")
         rest_too = f" or {join(rest, 'or')}" if rest else ""  # "... or take a picture"

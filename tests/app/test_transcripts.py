@@ -76,6 +76,7 @@ def test_exchanges_are_many_and_cover_every_class():
         "vague-motion",
         "reply-recommand",
         "reply-reask",
+        "face-unknown",
     } <= classes
 
 
