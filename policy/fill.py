@@ -16,7 +16,7 @@ are for the offline reproduction; ``fill`` was the live default before ``parts``
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
 from functools import lru_cache
 
@@ -167,13 +167,26 @@ def constrain(
     merged, their probabilities summed. Returns (labels, probabilities), the rewritten labels
     first, most probable first, then the untouched rest.
     """
+
+    def write(label: str) -> str:
+        stated_here = {s: v for s, v in stated.items() if _fits(label, s)}
+        return set_slots(label, stated_here, strict=True) or label
+
+    return rewrite_leading(probs, classes, k, write)
+
+
+def rewrite_leading(
+    probs: np.ndarray, classes: Sequence[str], k: int, rewrite: Callable[[str], str]
+) -> tuple[list[str], np.ndarray]:
+    """The distribution with its ``2k`` most probable labels passed through ``rewrite``; labels
+    that become the same (or equal a label further down) merged, their probabilities summed.
+    Returns (labels, probabilities): the rewritten labels first, most probable first, then the
+    untouched rest."""
     p = np.asarray(probs, dtype=np.float64).reshape(-1)
     order = np.argsort(-p, kind="stable")[: max(2 * k, 2)]
     merged: dict[str, float] = {}
     for i in order:
-        label = str(classes[i])
-        stated_here = {s: v for s, v in stated.items() if _fits(label, s)}
-        new = set_slots(label, stated_here, strict=True) or label
+        new = rewrite(str(classes[i]))
         merged[new] = merged.get(new, 0.0) + float(p[i])
     head = set(int(i) for i in order)
     tail = []

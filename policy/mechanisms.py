@@ -35,7 +35,7 @@ import numpy as np
 from asktoact.grounding.labels import actions_of, append_clarification, normalize_text
 from asktoact.grounding.replies import stated_place, stated_slots
 from asktoact.policy import signals
-from asktoact.policy.fill import constrain, fill_resolve, question_avoiding
+from asktoact.policy.fill import constrain, fill_resolve, question_avoiding, rewrite_leading
 from asktoact.policy.oracle import NO_VALUE
 from asktoact.policy.pruning import prune
 
@@ -122,11 +122,8 @@ def merge_full_turns(
     way ("turn left 360 degrees" -> "turn 360 degrees", the corpus's label of an undirected full
     rotation), labels that become the same merged (probabilities summed), most probable
     first; the rest untouched."""
-    p = np.asarray(probs, dtype=np.float64).reshape(-1)
-    order = np.argsort(-p, kind="stable")[: max(2 * k, 2)]
-    merged: dict[str, float] = {}
-    for i in order:
-        label = str(classes[i])
+
+    def undirected(label: str) -> str:
         acts = actions_of(label)
         full = [
             replace(a, direction=None)
@@ -134,20 +131,9 @@ def merge_full_turns(
             else a
             for a in acts
         ]
-        new = ", ".join(a.canonical() for a in full) if full != list(acts) else label
-        merged[new] = merged.get(new, 0.0) + float(p[i])
-    head = {int(i) for i in order}
-    tail = []
-    for i, label in enumerate(classes):
-        if i in head:
-            continue
-        if label in merged:
-            merged[label] += float(p[i])
-        else:
-            tail.append(i)
-    ranked = sorted(merged.items(), key=lambda kv: -kv[1])
-    labels = [lab for lab, _ in ranked] + [str(classes[i]) for i in tail]
-    return labels, np.concatenate([[q for _, q in ranked], p[tail]])
+        return ", ".join(a.canonical() for a in full) if full != list(acts) else label
+
+    return rewrite_leading(probs, classes, k, undirected)
 
 
 def rerun_text(instruction: str, slot: str, value: str | None) -> str | None:
